@@ -1,0 +1,42 @@
+"""dirinv: robust direction invariance for character animation.
+
+Removes the root's rotation about the vertical axis from motion-capture features, about
+the conventional facing direction (DIF) or about a *motion direction* chosen to stay far
+from vertical over the clip (DIM), after Ma, Yang, Guo and Yin, "Towards Robust Direction
+Invariance in Character Animation" (Pacific Graphics 2019). The hot loops are Rust
+(``dirinv._core``); :mod:`dirinv.reference` is a pure-NumPy reference of the same math.
+
+Conventions (keyword arguments of every function): ``up="y"`` or ``"z"``;
+``scalar_first=False`` for (x, y, z, w) quaternions, ``True`` for (w, x, y, z).
+"""
+
+from . import _core
+from ._api import (
+    canonicalize,
+    canonicalize_with_vectors,
+    clearance,
+    multiply,
+    rotate,
+    to_invariant,
+    yaw_angle,
+    yaw_quat,
+)
+from ._core import get_num_threads, set_num_threads
+from .samples import sample_path, samples
+
+__version__ = _core.__version__
+
+__all__ = [
+    "canonicalize",
+    "canonicalize_with_vectors",
+    "clearance",
+    "get_num_threads",
+    "multiply",
+    "rotate",
+    "sample_path",
+    "samples",
+    "set_num_threads",
+    "to_invariant",
+    "yaw_angle",
+    "yaw_quat",
+]

@@ -1,0 +1,110 @@
+"""Parsing of the conventions every dirinv function takes: ``up``, ``direction``, layouts.
+
+World vertical ``up="y"`` (the paper, DeepMimic, BVH) or ``up="z"`` (IsaacGym, MimicKit,
+MuJoCo); the world forward reference is +X in both. Quaternions are (x, y, z, w) with
+``scalar_first=False`` (scipy, glam) and (w, x, y, z) with ``scalar_first=True`` (DeepMimic).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Tuple, Union
+
+import numpy as np
+
+Vector3 = Tuple[float, float, float]
+DirectionLike = Union[str, "np.typing.ArrayLike"]
+
+AXES = {
+    "x": (1.0, 0.0, 0.0),
+    "y": (0.0, 1.0, 0.0),
+    "z": (0.0, 0.0, 1.0),
+}
+
+_DIRECTION_HELP = (
+    "one of 'x', 'y', 'z', '-x', '-y', '-z' (a root axis), 'auto', "
+    "or a non-zero 3-vector in the root frame"
+)
+
+
+def parse_up(up: Any) -> str:
+    """Return ``"y"`` or ``"z"``; raise ``ValueError`` naming ``up`` otherwise."""
+    if isinstance(up, str) and up.strip().lower().lstrip("+") in ("y", "z"):
+        return up.strip().lower().lstrip("+")
+    raise ValueError(f'`up` must be "y" or "z", got {up!r}.')
+
+
+def up_vector(up: str) -> np.ndarray:
+    """The world vertical as a float64 unit 3-vector."""
+    return np.array(AXES[parse_up(up)])
+
+
+def parse_axis(name: str, what: str = "direction") -> Vector3:
+    """A signed root-axis name ("x", "-z", "+y") as a unit vector."""
+    key = name.strip().lower()
+    sign = 1.0
+    if key[:1] in "+-" and key:
+        sign = -1.0 if key[0] == "-" else 1.0
+        key = key[1:]
+    if key not in AXES:
+        raise ValueError(f"Expected `{what}` to be {_DIRECTION_HELP}, got {name!r}.")
+    x, y, z = AXES[key]
+    return (sign * x + 0.0, sign * y + 0.0, sign * z + 0.0)
+
+
+def parse_direction(direction: Any, what: str = "direction") -> Vector3:
+    """A direction (axis name or 3-vector) as a unit float 3-tuple; ``"auto"`` is not handled here.
+
+    Raises ``ValueError`` for unknown names, wrong shapes, zero or non-finite vectors and
+    ``TypeError`` for values that are neither strings nor numbers.
+    """
+    if isinstance(direction, str):
+        return parse_axis(direction, what)
+    try:
+        v = np.asarray(direction, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise TypeError(
+            f"Expected `{what}` to be {_DIRECTION_HELP}, got {type(direction).__name__}."
+        ) from None
+    if v.shape != (3,):
+        raise ValueError(f"Expected `{what}` to be {_DIRECTION_HELP}, got shape {v.shape}.")
+    if not np.all(np.isfinite(v)):
+        raise ValueError(f"`{what}` must be finite, got {v.tolist()}.")
+    n = math.sqrt(float(v @ v))
+    if n == 0.0:
+        raise ValueError(f"`{what}` must be a non-zero 3-vector, got {v.tolist()}.")
+    return (float(v[0] / n), float(v[1] / n), float(v[2] / n))
+
+
+def float_array(x: Any, name: str, last: int) -> np.ndarray:
+    """``x`` as a float32/float64 array of shape (..., last); other numbers become float64.
+
+    The array is returned as given when it already is float32/float64 (no copy); callers make
+    it contiguous where the core needs it.
+    """
+    if isinstance(x, np.ndarray) and x.dtype in (np.float32, np.float64):
+        arr = x
+    else:
+        try:
+            arr = np.asarray(x)
+        except ValueError as e:  # ragged nested lists
+            raise ValueError(f"`{name}` is not a rectangular array: {e}") from None
+        if arr.dtype.kind in "iu":
+            arr = arr.astype(np.float64)
+        elif arr.dtype.kind == "f":
+            if arr.dtype not in (np.float32, np.float64):
+                arr = arr.astype(np.float64)
+        else:
+            raise TypeError(
+                f"`{name}` must hold real numbers (float32 or float64), got dtype {arr.dtype}."
+            )
+    if arr.ndim == 0 or arr.shape[-1] != last:
+        raise ValueError(f"Expected `{name}` to have shape (..., {last}), got {arr.shape}.")
+    return arr
+
+
+def result_dtype(*arrays: np.ndarray) -> np.dtype:
+    """float32 only when every input is float32; float64 otherwise."""
+    if all(a.dtype == np.float32 for a in arrays):
+        return np.dtype(np.float32)
+    return np.dtype(np.float64)

@@ -1,0 +1,142 @@
+"""Pure-NumPy reference of dirinv's functions, written from the math for reading, not speed.
+
+Every Rust path of dirinv is cross-tested against these. They follow the same conventions
+(see :mod:`dirinv._api`) but compute in float64 with plain NumPy broadcasting, heading
+angles with ``arctan2`` and the wrap to (-pi, pi] explicitly.
+
+Examples
+--------
+>>> import numpy as np
+>>> from dirinv import reference
+>>> q = [0.0, np.sin(0.25), 0.0, np.cos(0.25)]
+>>> round(float(reference.yaw_angle(q)), 6)
+-0.5
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ._conventions import parse_direction, parse_up
+
+__all__ = [
+    "heading",
+    "yaw_angle",
+    "yaw_quat",
+    "canonicalize",
+    "clearance",
+    "rotate",
+    "multiply",
+    "to_invariant",
+]
+
+
+def _xyzw(quat: Any, scalar_first: bool) -> np.ndarray:
+    """Unit quaternions in (x, y, z, w) order, float64."""
+    q = np.asarray(quat, dtype=np.float64)
+    if scalar_first:
+        q = q[..., [1, 2, 3, 0]]
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def _layout(q_xyzw: np.ndarray, scalar_first: bool) -> np.ndarray:
+    return q_xyzw[..., [3, 0, 1, 2]] if scalar_first else q_xyzw
+
+
+def _rotate_xyzw(q: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """v' = v + 2 w (u x v) + 2 u x (u x v) for unit q = (u, w)."""
+    u = q[..., :3]
+    w = q[..., 3:4]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def _hamilton(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton product of (x, y, z, w) quaternions."""
+    ax, ay, az, aw = np.moveaxis(a, -1, 0)
+    bx, by, bz, bw = np.moveaxis(b, -1, 0)
+    return np.stack(
+        [
+            aw * bx + ax * bw + ay * bz - az * by,
+            aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw,
+            aw * bw - ax * bx - ay * by - az * bz,
+        ],
+        axis=-1,
+    )
+
+
+def heading(v: Any, up: str = "y") -> np.ndarray:
+    """Angle about +up from world +X to the horizontal part of ``v``.
+
+    Y-up: ``atan2(-v_z, v_x)``; Z-up: ``atan2(v_y, v_x)``; 0 for a vertical ``v``.
+    """
+    v = np.asarray(v, dtype=np.float64)
+    if parse_up(up) == "y":
+        return np.arctan2(-v[..., 2], v[..., 0])
+    return np.arctan2(v[..., 1], v[..., 0])
+
+
+def _horizontal_norm(v: np.ndarray, up: str) -> np.ndarray:
+    if up == "y":
+        return np.hypot(v[..., 0], v[..., 2])
+    return np.hypot(v[..., 0], v[..., 1])
+
+
+def _wrap(a: np.ndarray) -> np.ndarray:
+    """Wrap angles to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+
+
+def yaw_angle(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+    """theta = wrap(heading(r) - heading(g(r))), 0 where g(r) is vertical."""
+    up = parse_up(up)
+    r = np.array(parse_direction(direction))
+    rp = _rotate_xyzw(_xyzw(quat, scalar_first), r)
+    theta = _wrap(heading(r, up) - heading(rp, up))
+    return np.where(_horizontal_norm(rp, up) == 0.0, 0.0, theta)
+
+
+def yaw_quat(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+    """g_y: rotation about +up by yaw_angle, w >= 0, in the input's layout."""
+    up = parse_up(up)
+    half = 0.5 * yaw_angle(quat, direction, up=up, scalar_first=scalar_first)
+    zero = np.zeros_like(half)
+    if up == "y":
+        q = np.stack([zero, np.sin(half), zero, np.cos(half)], axis=-1)
+    else:
+        q = np.stack([zero, zero, np.sin(half), np.cos(half)], axis=-1)
+    return _layout(q, scalar_first)
+
+
+def canonicalize(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+    """g_0 = g_y * g, in the input's layout."""
+    gy = _xyzw(yaw_quat(quat, direction, up=up, scalar_first=scalar_first), scalar_first)
+    return _layout(_hamilton(gy, _xyzw(quat, scalar_first)), scalar_first)
+
+
+def clearance(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+    """arccos(|g(r) . up|), evaluated as atan2(|horizontal|, |vertical|)."""
+    up = parse_up(up)
+    r = np.array(parse_direction(direction))
+    rp = _rotate_xyzw(_xyzw(quat, scalar_first), r)
+    vertical = rp[..., 1] if up == "y" else rp[..., 2]
+    return np.arctan2(_horizontal_norm(rp, up), np.abs(vertical))
+
+
+def rotate(quat, vectors, *, scalar_first=False) -> np.ndarray:
+    """Vectors rotated by unit quaternions, NumPy broadcasting of the batches."""
+    return _rotate_xyzw(_xyzw(quat, scalar_first), np.asarray(vectors, dtype=np.float64))
+
+
+def multiply(a, b, *, scalar_first=False) -> np.ndarray:
+    """a * b of the normalised inputs, in the inputs' layout."""
+    return _layout(_hamilton(_xyzw(a, scalar_first), _xyzw(b, scalar_first)), scalar_first)
+
+
+def to_invariant(quat, vectors, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+    """Vectors rotated by g_y of quat."""
+    gy = yaw_quat(quat, direction, up=up, scalar_first=scalar_first)
+    return rotate(gy, vectors, scalar_first=scalar_first)

@@ -1,0 +1,111 @@
+//! `dirinv._core`: the thin PyO3 layer over `dirinv-core`.
+//!
+//! The Python package (`python/dirinv`) checks shapes, broadcasts and allocates; this crate
+//! receives flat, C-contiguous `float32`/`float64` buffers, releases the GIL around every
+//! batch call (`py.detach`), runs the core inside dirinv's rayon pool and maps the core's
+//! one error enum to Python exceptions in one place ([`CoreError`]).
+
+use std::sync::{Arc, Mutex};
+
+use pyo3::create_exception;
+use pyo3::exceptions::{PyTypeError, PyValueError};
+use pyo3::prelude::*;
+
+mod yaw;
+
+create_exception!(
+    _core,
+    RowError,
+    PyValueError,
+    "A row of an input batch is unusable. args: (message, argument, flat row, problem)."
+);
+
+/// Wraps a core error so it converts into a Python exception with `?`.
+pub(crate) struct CoreError(pub dirinv_core::Error);
+
+impl From<dirinv_core::Error> for CoreError {
+    fn from(e: dirinv_core::Error) -> Self {
+        CoreError(e)
+    }
+}
+
+impl From<CoreError> for PyErr {
+    fn from(e: CoreError) -> PyErr {
+        use dirinv_core::{Error, RowProblem};
+        let msg = e.0.to_string();
+        match e.0 {
+            Error::BadRow { arg, row, problem } => {
+                let kind = match problem {
+                    RowProblem::ZeroNorm => "zero norm",
+                    RowProblem::NonFinite => "not finite",
+                };
+                RowError::new_err((msg, arg, row, kind))
+            }
+            _ => PyValueError::new_err(msg),
+        }
+    }
+}
+
+/// dirinv's own rayon pool; `None` means rayon's global pool (sized by `RAYON_NUM_THREADS`).
+static POOL: Mutex<Option<Arc<rayon::ThreadPool>>> = Mutex::new(None);
+
+/// Runs `f` inside dirinv's pool.
+pub(crate) fn in_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    let pool = POOL.lock().unwrap_or_else(|p| p.into_inner()).clone();
+    match pool {
+        Some(p) => p.install(f),
+        None => f(),
+    }
+}
+
+/// Sets the number of worker threads dirinv uses; 0 restores the default (all cores,
+/// or `RAYON_NUM_THREADS`).
+#[pyfunction]
+fn set_num_threads(n: usize) -> PyResult<()> {
+    let new = if n == 0 {
+        None
+    } else {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .thread_name(|i| format!("dirinv-{i}"))
+            .build()
+            .map_err(|e| PyValueError::new_err(format!("cannot start {n} threads: {e}")))?;
+        Some(Arc::new(pool))
+    };
+    *POOL.lock().unwrap_or_else(|p| p.into_inner()) = new;
+    Ok(())
+}
+
+/// The number of worker threads dirinv uses now.
+#[pyfunction]
+fn get_num_threads() -> usize {
+    in_pool(rayon::current_num_threads)
+}
+
+/// Parses the `up` convention ("y" or "z"); the Python layer has already validated it.
+pub(crate) fn parse_up(up: &str) -> PyResult<dirinv_core::Up> {
+    match up {
+        "y" => Ok(dirinv_core::Up::Y),
+        "z" => Ok(dirinv_core::Up::Z),
+        other => Err(PyValueError::new_err(format!(
+            "`up` must be \"y\" or \"z\", got {other:?}"
+        ))),
+    }
+}
+
+/// The error for buffers that are neither float32 nor float64.
+pub(crate) fn dtype_error(name: &str) -> PyErr {
+    PyTypeError::new_err(format!(
+        "`{name}` must be a C-contiguous 1-D float32 or float64 array of the same dtype as the others"
+    ))
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("RowError", m.py().get_type::<RowError>())?;
+    m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
+    yaw::register(m)?;
+    Ok(())
+}

@@ -1,0 +1,177 @@
+//! Bindings of `dirinv_core::yaw`: every function takes flat buffers and writes into `out`.
+
+use dirinv_core::yaw as core_yaw;
+use dirinv_core::{Conventions, Direction};
+use numpy::{PyReadonlyArray1, PyReadwriteArray1};
+use pyo3::prelude::*;
+
+use crate::{dtype_error, in_pool, parse_up, CoreError};
+
+/// Runs `$body` with `$T` bound to the float type of the array `$probe` (f64 or f32).
+macro_rules! with_float {
+    ($probe:expr, $name:literal, $T:ident => $body:block) => {{
+        if $probe.extract::<PyReadonlyArray1<f64>>().is_ok() {
+            type $T = f64;
+            $body
+        } else if $probe.extract::<PyReadonlyArray1<f32>>().is_ok() {
+            type $T = f32;
+            $body
+        } else {
+            Err(dtype_error($name))
+        }
+    }};
+}
+
+fn conventions(up: &str, scalar_first: bool) -> PyResult<Conventions> {
+    Ok(Conventions {
+        up: parse_up(up)?,
+        scalar_first,
+    })
+}
+
+fn direction(d: [f64; 3], conv: Conventions) -> PyResult<Direction> {
+    Ok(Direction::new(d, conv.up).map_err(CoreError)?)
+}
+
+/// One binding per quaternion-rows-to-rows kernel (`yaw_angle`, `yaw_quat`, ...).
+macro_rules! rows_binding {
+    ($name:ident) => {
+        #[pyfunction]
+        #[pyo3(signature = (quat, direction, up, scalar_first, out))]
+        fn $name(
+            py: Python<'_>,
+            quat: &Bound<'_, PyAny>,
+            direction: [f64; 3],
+            up: &str,
+            scalar_first: bool,
+            out: &Bound<'_, PyAny>,
+        ) -> PyResult<()> {
+            let conv = conventions(up, scalar_first)?;
+            let dir = self::direction(direction, conv)?;
+            with_float!(quat, "quat", T => {
+                let q: PyReadonlyArray1<T> = quat.extract()?;
+                let mut o: PyReadwriteArray1<T> = out.extract().map_err(|_| dtype_error("out"))?;
+                let (qs, os) = (q.as_slice()?, o.as_slice_mut()?);
+                py.detach(|| in_pool(|| core_yaw::$name(qs, &dir, conv, os)))
+                    .map_err(CoreError)?;
+                Ok(())
+            })
+        }
+    };
+}
+
+rows_binding!(yaw_angle);
+rows_binding!(yaw_quat);
+rows_binding!(canonicalize);
+rows_binding!(clearance);
+
+#[pyfunction]
+#[pyo3(signature = (a, b, scalar_first, out))]
+fn multiply(
+    py: Python<'_>,
+    a: &Bound<'_, PyAny>,
+    b: &Bound<'_, PyAny>,
+    scalar_first: bool,
+    out: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    with_float!(a, "a", T => {
+        let a: PyReadonlyArray1<T> = a.extract()?;
+        let b: PyReadonlyArray1<T> = b.extract().map_err(|_| dtype_error("b"))?;
+        let mut o: PyReadwriteArray1<T> = out.extract().map_err(|_| dtype_error("out"))?;
+        let (as_, bs, os) = (a.as_slice()?, b.as_slice()?, o.as_slice_mut()?);
+        py.detach(|| in_pool(|| core_yaw::multiply(as_, bs, scalar_first, os)))
+            .map_err(CoreError)?;
+        Ok(())
+    })
+}
+
+#[pyfunction]
+#[pyo3(signature = (quat, vectors, k, scalar_first, out))]
+fn rotate(
+    py: Python<'_>,
+    quat: &Bound<'_, PyAny>,
+    vectors: &Bound<'_, PyAny>,
+    k: usize,
+    scalar_first: bool,
+    out: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    with_float!(quat, "quat", T => {
+        let q: PyReadonlyArray1<T> = quat.extract()?;
+        let v: PyReadonlyArray1<T> = vectors.extract().map_err(|_| dtype_error("vectors"))?;
+        let mut o: PyReadwriteArray1<T> = out.extract().map_err(|_| dtype_error("out"))?;
+        let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
+        py.detach(|| in_pool(|| core_yaw::rotate(qs, vs, k, scalar_first, os)))
+            .map_err(CoreError)?;
+        Ok(())
+    })
+}
+
+#[pyfunction]
+#[pyo3(signature = (quat, vectors, k, direction, up, scalar_first, out))]
+#[allow(clippy::too_many_arguments)]
+fn to_invariant(
+    py: Python<'_>,
+    quat: &Bound<'_, PyAny>,
+    vectors: &Bound<'_, PyAny>,
+    k: usize,
+    direction: [f64; 3],
+    up: &str,
+    scalar_first: bool,
+    out: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    let conv = conventions(up, scalar_first)?;
+    let dir = self::direction(direction, conv)?;
+    with_float!(quat, "quat", T => {
+        let q: PyReadonlyArray1<T> = quat.extract()?;
+        let v: PyReadonlyArray1<T> = vectors.extract().map_err(|_| dtype_error("vectors"))?;
+        let mut o: PyReadwriteArray1<T> = out.extract().map_err(|_| dtype_error("out"))?;
+        let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
+        py.detach(|| in_pool(|| core_yaw::to_invariant(qs, vs, k, &dir, conv, os)))
+            .map_err(CoreError)?;
+        Ok(())
+    })
+}
+
+#[pyfunction]
+#[pyo3(signature = (quat, vectors, k, direction, up, scalar_first, out_quat, out_vectors))]
+#[allow(clippy::too_many_arguments)]
+fn canonicalize_with_vectors(
+    py: Python<'_>,
+    quat: &Bound<'_, PyAny>,
+    vectors: &Bound<'_, PyAny>,
+    k: usize,
+    direction: [f64; 3],
+    up: &str,
+    scalar_first: bool,
+    out_quat: &Bound<'_, PyAny>,
+    out_vectors: &Bound<'_, PyAny>,
+) -> PyResult<()> {
+    let conv = conventions(up, scalar_first)?;
+    let dir = self::direction(direction, conv)?;
+    with_float!(quat, "quat", T => {
+        let q: PyReadonlyArray1<T> = quat.extract()?;
+        let v: PyReadonlyArray1<T> = vectors.extract().map_err(|_| dtype_error("vectors"))?;
+        let mut oq: PyReadwriteArray1<T> = out_quat.extract().map_err(|_| dtype_error("out"))?;
+        let mut ov: PyReadwriteArray1<T> =
+            out_vectors.extract().map_err(|_| dtype_error("out"))?;
+        let (qs, vs) = (q.as_slice()?, v.as_slice()?);
+        let (oqs, ovs) = (oq.as_slice_mut()?, ov.as_slice_mut()?);
+        py.detach(|| {
+            in_pool(|| core_yaw::canonicalize_with_vectors(qs, vs, k, &dir, conv, oqs, ovs))
+        })
+        .map_err(CoreError)?;
+        Ok(())
+    })
+}
+
+pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(yaw_angle, m)?)?;
+    m.add_function(wrap_pyfunction!(yaw_quat, m)?)?;
+    m.add_function(wrap_pyfunction!(canonicalize, m)?)?;
+    m.add_function(wrap_pyfunction!(clearance, m)?)?;
+    m.add_function(wrap_pyfunction!(multiply, m)?)?;
+    m.add_function(wrap_pyfunction!(rotate, m)?)?;
+    m.add_function(wrap_pyfunction!(to_invariant, m)?)?;
+    m.add_function(wrap_pyfunction!(canonicalize_with_vectors, m)?)?;
+    Ok(())
+}
