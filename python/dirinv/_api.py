@@ -97,7 +97,7 @@ class _Rows:
     def __init__(self, **shapes: Tuple[Tuple[int, ...], Tuple[int, ...]]):
         self.shapes = shapes  # arg -> (materialised batch shape, original batch shape)
 
-    def __enter__(self) -> "_Rows":
+    def __enter__(self) -> _Rows:
         return self
 
     def __exit__(self, exc_type, exc, tb) -> bool:
@@ -109,8 +109,10 @@ class _Rows:
                 text = f"{arg}{where} has zero norm"
             else:
                 text = f"{arg}{where} is not finite (NaN or infinity)"
-            raise ValueError(f"{text}; every row of `{arg}` must be a finite, non-zero "
-                             f"{'quaternion' if arg != 'vectors' else 'vector'}.") from None
+            raise ValueError(
+                f"{text}; every row of `{arg}` must be a finite, non-zero "
+                f"{'quaternion' if arg != 'vectors' else 'vector'}."
+            ) from None
         return False
 
 
@@ -354,9 +356,7 @@ def multiply(
     try:
         batch = np.broadcast_shapes(qa.shape[:-1], qb.shape[:-1])
     except ValueError:
-        raise ValueError(
-            f"Shapes of `a` {qa.shape} and `b` {qb.shape} do not broadcast."
-        ) from None
+        raise ValueError(f"Shapes of `a` {qa.shape} and `b` {qb.shape} do not broadcast.") from None
     res = _check_out(out, batch + (4,), dtype)
     aa = np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype)
     bb = np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype)
