@@ -22,6 +22,7 @@ from ._api import (
     yaw_quat,
 )
 from ._core import get_num_threads, set_num_threads
+from .motion import Motion
 from .samples import sample_path, samples
 
 __version__ = _core.__version__
@@ -31,6 +32,7 @@ __all__ = [
     "canonicalize_with_vectors",
     "clearance",
     "get_num_threads",
+    "Motion",
     "multiply",
     "rotate",
     "sample_path",

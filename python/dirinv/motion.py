@@ -1,0 +1,220 @@
+"""`Motion`: a skeleton and its animation, the container every reader returns.
+
+Conventions: quaternions are (x, y, z, w) (scipy, glam); ``up`` is the world vertical
+("y" or "z"). Joint ``j``'s global rotation is ``global[parent[j]] * local[j]`` and its
+global position ``pos[parent[j]] + global[parent[j]](offsets[j])``; the root (joint 0, the
+only one with parent -1) is placed at ``root_pos`` with rotation ``root_quat``, which equals
+``local_quat[:, 0]``. Parents precede their children (``parents[j] < j``).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import Any, Dict, List, Optional, Tuple, Union
+
+import numpy as np
+
+from ._api import multiply, rotate
+from ._conventions import parse_direction, parse_up
+
+PathLike = Union[str, "Path"]
+
+_FORMAT = "dirinv.Motion/1"
+
+
+@dataclasses.dataclass(eq=False)
+class Motion:
+    """A skeleton and its animation.
+
+    Attributes
+    ----------
+    joint_names : list of str, length J
+    parents : ndarray of int64, shape (J,)
+        ``parents[0] == -1``; ``0 <= parents[j] < j`` for every other joint.
+    offsets : ndarray, shape (J, 3)
+        Each joint's position in its parent's frame at rest (file units: metres for DeepMimic,
+        usually centimetres for CMU BVH).
+    frame_time : float
+        Seconds per frame.
+    up : {"y", "z"}
+        World vertical.
+    root_pos : ndarray, shape (T, 3)
+    local_quat : ndarray, shape (T, J, 4)
+        Joint rotations relative to the parent, (x, y, z, w); ``local_quat[:, 0]`` is the
+        root's world rotation.
+    facing, lateral : tuple of 3 floats
+        Root-frame axes: where the character faces (used by DIF and by the "auto" policy)
+        and its side axis. DeepMimic: +X and +Z.
+    name : str
+        Clip name (file stem by default).
+    source : str
+        Where it was read from ("" if built in memory).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dirinv import Motion
+    >>> m = Motion(["root", "head"], [-1, 0], [[0, 0, 0], [0, 1, 0]], 1 / 30, "y",
+    ...            np.zeros((2, 3)), np.tile([0.0, 0, 0, 1], (2, 2, 1)))
+    >>> m.global_positions()[0, 1].tolist()
+    [0.0, 1.0, 0.0]
+    """
+
+    joint_names: List[str]
+    parents: np.ndarray
+    offsets: np.ndarray
+    frame_time: float
+    up: str
+    root_pos: np.ndarray
+    local_quat: np.ndarray
+    facing: Tuple[float, float, float] = (1.0, 0.0, 0.0)
+    lateral: Tuple[float, float, float] = (0.0, 0.0, 1.0)
+    name: str = ""
+    source: str = ""
+
+    def __post_init__(self) -> None:
+        self.joint_names = [str(n) for n in self.joint_names]
+        self.parents = np.asarray(self.parents, dtype=np.int64).reshape(-1)
+        J = len(self.joint_names)
+        if self.parents.shape != (J,):
+            raise ValueError(f"`parents` has {self.parents.shape[0]} entries for {J} joints.")
+        if J == 0:
+            raise ValueError("A Motion needs at least one joint (the root).")
+        if self.parents[0] != -1:
+            raise ValueError("`parents[0]` must be -1: joint 0 is the root.")
+        for j in range(1, J):
+            if not 0 <= self.parents[j] < j:
+                raise ValueError(
+                    f"`parents[{j}]` = {self.parents[j]}: every joint's parent must come "
+                    f"before it (joint {self.joint_names[j]!r})."
+                )
+        self.offsets = np.asarray(self.offsets, dtype=np.float64).reshape(J, 3)
+        self.frame_time = float(self.frame_time)
+        if not (self.frame_time > 0 and np.isfinite(self.frame_time)):
+            raise ValueError(f"`frame_time` must be positive, got {self.frame_time}.")
+        self.up = parse_up(self.up)
+        self.root_pos = np.asarray(self.root_pos)
+        self.local_quat = np.asarray(self.local_quat)
+        if self.local_quat.ndim != 3 or self.local_quat.shape[1:] != (J, 4):
+            raise ValueError(
+                f"Expected `local_quat` to have shape (T, {J}, 4), got {self.local_quat.shape}."
+            )
+        T = self.local_quat.shape[0]
+        if self.root_pos.shape != (T, 3):
+            raise ValueError(
+                f"Expected `root_pos` to have shape ({T}, 3), got {self.root_pos.shape}."
+            )
+        self.facing = parse_direction(self.facing, "facing")
+        self.lateral = parse_direction(self.lateral, "lateral")
+
+    # ------------------------------------------------------------------ properties
+    @property
+    def root_quat(self) -> np.ndarray:
+        """Root orientation in the world, (T, 4), (x, y, z, w): ``local_quat[:, 0]``."""
+        return self.local_quat[:, 0]
+
+    @property
+    def num_frames(self) -> int:
+        """T."""
+        return int(self.local_quat.shape[0])
+
+    @property
+    def num_joints(self) -> int:
+        """J."""
+        return len(self.joint_names)
+
+    @property
+    def duration(self) -> float:
+        """Seconds from the first to the last frame: ``(T - 1) * frame_time``."""
+        return max(self.num_frames - 1, 0) * self.frame_time
+
+    def children(self, j: int) -> List[int]:
+        """Indices of the joints whose parent is ``j``."""
+        return [int(i) for i in np.nonzero(self.parents == j)[0]]
+
+    # ------------------------------------------------------------------ kinematics
+    def global_quat(self) -> np.ndarray:
+        """Global joint rotations by forward kinematics, (T, J, 4), (x, y, z, w)."""
+        T, J = self.num_frames, self.num_joints
+        out = np.empty((T, J, 4), dtype=self.local_quat.dtype)
+        out[:, 0] = multiply(self.local_quat[:, 0], [0.0, 0.0, 0.0, 1.0]).astype(out.dtype)
+        for j in range(1, J):
+            out[:, j] = multiply(out[:, self.parents[j]], self.local_quat[:, j])
+        return out
+
+    def global_positions(self, global_quat: Optional[np.ndarray] = None) -> np.ndarray:
+        """Global joint positions by forward kinematics, (T, J, 3), in the file's units.
+
+        ``global_quat`` may be passed to reuse an earlier :meth:`global_quat` result.
+        """
+        gq = self.global_quat() if global_quat is None else global_quat
+        T, J = self.num_frames, self.num_joints
+        pos = np.empty((T, J, 3), dtype=np.result_type(self.root_pos.dtype, gq.dtype))
+        pos[:, 0] = self.root_pos
+        for j in range(1, J):
+            p = self.parents[j]
+            pos[:, j] = pos[:, p] + rotate(gq[:, p], self.offsets[j])
+        return pos
+
+    # ------------------------------------------------------------------ slicing
+    def __len__(self) -> int:
+        return self.num_frames
+
+    def __getitem__(self, frames: Any) -> Motion:
+        """A Motion with a subset of frames (``m[10:50]``, ``m[::2]``)."""
+        lq = self.local_quat[frames]
+        rp = self.root_pos[frames]
+        if lq.ndim != 3:
+            raise IndexError("Index a Motion with a slice or an index array, not a single frame.")
+        return dataclasses.replace(self, local_quat=lq, root_pos=rp)
+
+    def __repr__(self) -> str:
+        return (
+            f"Motion({self.name!r}, frames={self.num_frames}, joints={self.num_joints}, "
+            f"fps={1 / self.frame_time:.4g}, up={self.up!r})"
+        )
+
+    # ------------------------------------------------------------------ npz
+    def to_dict(self) -> Dict[str, Any]:
+        """Arrays and metadata as a flat dict of NumPy values (what :meth:`save` writes)."""
+        return {
+            "format": np.array(_FORMAT),
+            "joint_names": np.array(self.joint_names),
+            "parents": self.parents,
+            "offsets": self.offsets,
+            "frame_time": np.array(self.frame_time),
+            "up": np.array(self.up),
+            "root_pos": self.root_pos,
+            "local_quat": self.local_quat,
+            "facing": np.array(self.facing),
+            "lateral": np.array(self.lateral),
+            "name": np.array(self.name),
+            "source": np.array(self.source),
+        }
+
+    def save(self, path: PathLike) -> Path:
+        """Write to ``path`` (``.npz``) atomically: a temporary file renamed into place."""
+        from ._files import atomic_savez
+
+        return atomic_savez(path, **self.to_dict())
+
+    @classmethod
+    def load(cls, path: PathLike) -> Motion:
+        """Read a Motion written by :meth:`save`."""
+        with np.load(path, allow_pickle=False) as z:
+            if "format" not in z or str(z["format"]) != _FORMAT:
+                raise ValueError(f"{path}: not a dirinv Motion file (no format {_FORMAT!r}).")
+            return cls(
+                joint_names=[str(s) for s in z["joint_names"]],
+                parents=z["parents"],
+                offsets=z["offsets"],
+                frame_time=float(z["frame_time"]),
+                up=str(z["up"]),
+                root_pos=z["root_pos"],
+                local_quat=z["local_quat"],
+                facing=tuple(z["facing"].tolist()),
+                lateral=tuple(z["lateral"].tolist()),
+                name=str(z["name"]),
+                source=str(z["source"]),
+            )
