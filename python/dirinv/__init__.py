@@ -22,6 +22,18 @@ from ._api import (
     yaw_quat,
 )
 from ._core import get_num_threads, set_num_threads
+from .features import (
+    Features,
+    Reconstruction,
+    features,
+    matrix_to_quat,
+    quat_to_6d,
+    quat_to_matrix,
+    reconstruct,
+    sign_continuous,
+    sixd_to_matrix,
+    sixd_to_quat,
+)
 from .motion import Motion
 from .samples import sample_path, samples
 
@@ -31,13 +43,23 @@ __all__ = [
     "canonicalize",
     "canonicalize_with_vectors",
     "clearance",
+    "features",
+    "Features",
     "get_num_threads",
+    "matrix_to_quat",
     "Motion",
     "multiply",
+    "quat_to_6d",
+    "quat_to_matrix",
+    "reconstruct",
+    "Reconstruction",
     "rotate",
     "sample_path",
     "samples",
     "set_num_threads",
+    "sign_continuous",
+    "sixd_to_matrix",
+    "sixd_to_quat",
     "to_invariant",
     "yaw_angle",
     "yaw_quat",
