@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import dirinv
 from dirinv import Motion
@@ -312,6 +314,25 @@ def test_invariance_under_rotation_about_vertical(up, kind, direction, rotation)
         assert np.isclose(fr.clearance, f.clearance, atol=1e-12)
         # ...but the global quantities the features drop did change.
         assert not np.allclose(mr.global_positions(), m.global_positions(), atol=1e-3)
+
+
+@settings(max_examples=30, deadline=None)
+@given(
+    seed=st.integers(0, 2**16),
+    phi=st.floats(-np.pi, np.pi),
+    direction=st.sampled_from(["x", "z", "-z", (1.0, 0.5, -0.3)]),
+    up=st.sampled_from(["y", "z"]),
+)
+def test_invariance_property(seed, phi, direction, up):
+    m = synthetic_motion(seed, T=25, J=4, up=up, tilt=0.4)
+    if up == "z" and direction in ("z", "-z"):
+        direction = "y"
+    f = dirinv.features(m, direction, "dim")
+    fr = dirinv.features(rotated_about_vertical(m, phi, (1.0, 2.0, 3.0)), direction, "dim")
+    for name in f.names:
+        assert np.allclose(fr[name], f[name], atol=1e-9, rtol=0), name
+    r = dirinv.reconstruct(fr, initial="origin")
+    assert np.allclose(r.global_positions, dirinv.reconstruct(f, "origin").global_positions)
 
 
 def test_gf_is_not_invariant():

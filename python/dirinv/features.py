@@ -2,6 +2,7 @@
 
 :func:`features` turns a :class:`dirinv.Motion` into the training features compared in
 Ma et al. (PG 2019); :func:`reconstruct` integrates them back into a global trajectory.
+(``dirinv.features`` is the function; the definitions below are also in its docstring.)
 
 Notation: ``T`` frames ``t = 0 .. T-1``, ``J`` joints, ``dt = motion.frame_time``; ``p_t`` the
 root position, ``g_t`` the root orientation, ``P_tj`` / ``Q_tj`` the global joint positions /
@@ -487,7 +488,7 @@ def features(
     """Training features of a clip: global (GF), facing-invariant (DIF) or motion-direction
     invariant (DIM).
 
-    The exact definitions are in the module docstring (:mod:`dirinv.features`): root height,
+    The exact definitions are in the Notes below: root height,
     root-relative joint positions, joint rotations, joint velocities and, for DIF/DIM, the
     root's yaw rate and planar velocity, all in the invariant frame ``G_t = R_up(theta_t)``
     with ``theta_t = dirinv.yaw_angle(root_quat[t], r)``. :func:`reconstruct` integrates
@@ -614,6 +615,22 @@ def features(
     )
 
 
+def _definitions_as_notes() -> None:
+    """Appends this module's definitions to ``features.__doc__`` (the function shadows the
+    module in the ``dirinv`` namespace, so ``help(dirinv.features)`` is where users look)."""
+    doc = features.__doc__
+    start = __doc__.index("Notation:")
+    body = __doc__[start:].rstrip()
+    notes = "    Notes\n    -----\n" + "".join(
+        ("    " + line if line.strip() else line) + "\n" for line in body.splitlines()
+    )
+    if doc and "    Examples\n" in doc:
+        features.__doc__ = doc.replace("    Examples\n", notes + "\n    Examples\n", 1)
+
+
+_definitions_as_notes()
+
+
 def _version() -> str:
     try:
         from . import _core
@@ -628,7 +645,7 @@ class Features:
     """Named feature arrays of one clip and the metadata to interpret and invert them.
 
     Built by :func:`features`; the arrays and their definitions are listed in the module
-    docstring of :mod:`dirinv.features`. Index it like a dict (``f["yaw_rate"]``,
+    docstring of :func:`dirinv.features` (Notes). Index it like a dict (``f["yaw_rate"]``,
     ``"joint_vel" in f``, ``f.names``).
 
     Attributes
