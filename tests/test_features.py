@@ -410,7 +410,7 @@ def test_save_load_round_trip(tmp_path):
             dirinv.reconstruct(g).global_positions, dirinv.reconstruct(f).global_positions
         )
         with np.load(path) as z:
-            assert str(z["conventions"]).startswith("up='y'")
+            assert f"kind={kind!r}; up='y'; rotation={rotation!r}" in str(z["conventions"])
             assert str(z["version"]) == dirinv.__version__
     m.save(tmp_path / "motion.npz")
     with pytest.raises(ValueError, match="not a dirinv Features file"):
@@ -472,11 +472,34 @@ def test_bad_inputs():
     with pytest.raises(KeyError, match="No feature 'root_vel' in 'dim' features"):
         f["root_vel"]
     broken = dirinv.Features(**{**f.__dict__, "arrays": {**f.arrays, "yaw_rate": np.zeros(3)}})
-    with pytest.raises(ValueError, match=r"features\['yaw_rate'\] to have shape \(9,\)"):
+    with pytest.raises(ValueError, match=r"features\['yaw_rate'\] to have shape \(9,\) or \(10,\)"):
         dirinv.reconstruct(broken)
     del broken.arrays["yaw_rate"]
     with pytest.raises(ValueError, match="lacks the array 'yaw_rate'"):
         dirinv.reconstruct(broken)
+
+
+def test_matrix_round_trip_for_synthesis():
+    m = synthetic_motion(18, T=40)
+    for kind, d, rotation in (("dim", "z", "6d"), ("gf", "auto", "quat")):
+        f = dirinv.features(m, d, kind, rotation=rotation)
+        X, cols = f.matrix()
+        assert X.shape == (39, len(cols)) and len(set(cols)) == len(cols)
+        g = dirinv.Features.from_matrix(X, like=f)
+        assert g.num_frames == 39 and g["joint_vel"].shape[0] == 39
+        r = dirinv.reconstruct(g)
+        assert np.abs(r.global_positions - m.global_positions()[:39]).max() < 1e-9
+        with pytest.raises(ValueError, match=r"`matrix` to have shape \(N, \d+\)"):
+            dirinv.Features.from_matrix(X[:, :-1], like=f)
+
+
+def test_reconstruct_needs_a_direction_for_a_root_quat():
+    m = synthetic_motion(19, T=10)
+    f = dirinv.features(m, "z")
+    f.direction = None
+    with pytest.raises(ValueError, match="These features carry no `direction`"):
+        dirinv.reconstruct(f, initial=m)
+    dirinv.reconstruct(f, initial={"yaw": 0.1})  # fine without
 
 
 def test_single_frame_clip():

@@ -92,11 +92,14 @@ _NAMES = {
 }
 
 _CONVENTIONS = (
-    "quaternions (x, y, z, w), sign-continuous over time; 6d = first two columns of the "
-    "rotation matrix (Zhou et al. 2019); velocities are forward differences (T-1 rows) in "
-    "the invariant frame of frame t; yaw_rate[t] = wrap(theta[t] - theta[t+1]) / dt with "
-    "theta = dirinv.yaw_angle (positive: counter-clockwise about +up); root_planar_vel "
-    "components: (x, z) for up='y', (x, y) for up='z'; world forward reference +X"
+    "joint_rot: 'quat' = (x, y, z, w) quaternions, sign-continuous over time ('gf': global "
+    "Q_tj, 'dif'/'dim': G_t Q_tj), '6d' = first two columns of the rotation matrix (Zhou et "
+    "al. 2019), (R00, R10, R20, R01, R11, R21); joint_pos root-relative; velocities are "
+    "forward differences (T-1 rows), in the invariant frame of frame t ('gf': world axes); "
+    "yaw_rate[t] = "
+    "wrap(theta[t] - theta[t+1]) / dt with theta = dirinv.yaw_angle (positive: "
+    "counter-clockwise about +up); root_planar_vel components: (x, z) for up='y', (x, y) "
+    "for up='z'; world forward reference +X"
 )
 
 
@@ -741,7 +744,7 @@ class Features:
     @property
     def conventions(self) -> str:
         """The conventions of the arrays, in words (also saved with :meth:`save`)."""
-        return f"up={self.up!r}; " + _CONVENTIONS
+        return f"kind={self.kind!r}; up={self.up!r}; rotation={self.rotation!r}; " + _CONVENTIONS
 
     def matrix(self) -> Tuple[np.ndarray, List[str]]:
         """All arrays as one (T - 1, D) matrix and its column names.
@@ -775,6 +778,53 @@ class Features:
                 for j in range(a.shape[1]):
                     cols.extend(f"{name}[{j}].{c}" for c in comp[a.shape[2]])
         return np.concatenate(blocks, axis=1), cols
+
+    @classmethod
+    def from_matrix(cls, matrix: Any, like: Features) -> Features:
+        """Features from an (N, D) matrix laid out as :meth:`matrix` (e.g. a model's output).
+
+        Every array gets N rows, velocities included (row ``t`` holds the velocity from frame
+        ``t`` to ``t + 1``; :func:`reconstruct` ignores the last one). Metadata (kind,
+        rotation, direction, skeleton, start) are copied from ``like``.
+
+        Parameters
+        ----------
+        matrix : array_like, shape (N, D)
+            float32 or float64; D must match ``like.matrix()``.
+        like : Features
+            Features of the same kind, rotation and skeleton.
+
+        Returns
+        -------
+        Features
+
+        Examples
+        --------
+        >>> import numpy as np, dirinv
+        >>> m = dirinv.Motion(["root"], [-1], [[0, 0, 0]], 0.1, "y",
+        ...                   np.c_[np.arange(4) * 0.1, np.ones(4), np.zeros(4)],
+        ...                   np.tile([0.0, 0, 0, 1], (4, 1, 1)))
+        >>> f = dirinv.features(m, "z")
+        >>> g = dirinv.Features.from_matrix(f.matrix()[0], like=f)
+        >>> dirinv.reconstruct(g).root_pos[:, 0].round(12).tolist()
+        [0.0, 0.1, 0.2]
+        """
+        if not isinstance(like, Features):
+            raise TypeError(f"`like` must be a dirinv.Features, got {type(like).__name__}.")
+        x = np.asarray(matrix)
+        if x.dtype not in (np.float32, np.float64):
+            x = x.astype(np.float64)
+        widths = [int(np.prod(a.shape[1:], dtype=np.int64)) for a in like.arrays.values()]
+        if x.ndim != 2 or x.shape[1] != sum(widths):
+            raise ValueError(
+                f"Expected `matrix` to have shape (N, {sum(widths)}) for these features, "
+                f"got {x.shape}."
+            )
+        arrays, col = {}, 0
+        for (name, a), w in zip(like.arrays.items(), widths):
+            arrays[name] = np.ascontiguousarray(x[:, col : col + w].reshape((-1,) + a.shape[1:]))
+            col += w
+        return dataclasses.replace(like, arrays=arrays)
 
     # ------------------------------------------------------------------ npz
     def to_dict(self) -> Dict[str, Any]:
@@ -923,6 +973,15 @@ class Reconstruction:
         )
 
 
+def _need_direction(f: Features) -> Tuple[float, float, float]:
+    if f.direction is None:
+        raise ValueError(
+            "These features carry no `direction`: give `initial` as {'yaw': ..., 'root_pos': "
+            "...} instead of a root orientation."
+        )
+    return f.direction
+
+
 def _initial_state(f: Features, initial: Any, ui: int) -> Tuple[float, np.ndarray]:
     """(theta_0, root position at frame 0 (3,)) from ``initial``."""
     gf = f.kind == "gf"
@@ -942,7 +1001,7 @@ def _initial_state(f: Features, initial: Any, ui: int) -> Tuple[float, np.ndarra
         if gf:
             return 0.0, pos0
         q0 = np.asarray(initial.root_quat[0], dtype=np.float64)
-        return float(yaw_angle(q0, f.direction, up=f.up)), pos0
+        return float(yaw_angle(q0, _need_direction(f), up=f.up)), pos0
     if isinstance(initial, dict):
         unknown = set(initial) - {"yaw", "root_quat", "root_pos"}
         if unknown:
@@ -961,7 +1020,7 @@ def _initial_state(f: Features, initial: Any, ui: int) -> Tuple[float, np.ndarra
                 raise ValueError(
                     f"Expected `initial['root_quat']` to have shape (4,), got {q0.shape}."
                 )
-            yaw0 = float(yaw_angle(q0, f.direction, up=f.up))
+            yaw0 = float(yaw_angle(q0, _need_direction(f), up=f.up))
         pos0 = np.zeros(3)
         if "root_pos" in initial:
             p = np.asarray(initial["root_pos"], dtype=np.float64).reshape(-1)
@@ -983,31 +1042,38 @@ def _initial_state(f: Features, initial: Any, ui: int) -> Tuple[float, np.ndarra
 
 
 def _checked_arrays(f: Features) -> Dict[str, np.ndarray]:
+    """The arrays :func:`reconstruct` needs, float64, velocities cut to T - 1 rows."""
     a = {}
-    T = None
     for name in _NAMES[f.kind]:
         if name not in f.arrays:
             raise ValueError(f"`features` ({f.kind!r}) lacks the array {name!r}.")
         a[name] = np.asarray(f.arrays[name], dtype=np.float64)
-    T = a["root_height"].shape[0]
+    T = a["root_height"].shape[0] if a["root_height"].ndim else 0
+    if a["root_height"].ndim != 1 or T == 0:
+        raise ValueError(
+            f"Expected features['root_height'] to have shape (T,) with T >= 1, got "
+            f"{a['root_height'].shape}."
+        )
     J = len(f.joint_names)
     R = 6 if f.rotation == "6d" else 4
-    want = {
-        "root_height": (T,),
-        "joint_pos": (T, J, 3),
-        "joint_rot": (T, J, R),
-        "joint_vel": (T - 1, J, 3),
-        "yaw_rate": (T - 1,),
-        "root_planar_vel": (T - 1, 2),
-        "root_vel": (T - 1, 3),
+    tails = {
+        "joint_pos": (J, 3),
+        "joint_rot": (J, R),
+        "joint_vel": (J, 3),
+        "yaw_rate": (),
+        "root_planar_vel": (2,),
+        "root_vel": (3,),
     }
-    if T == 0:
-        raise ValueError("`features` has no frames.")
     for name, arr in a.items():
-        if arr.shape != want[name]:
-            raise ValueError(
-                f"Expected features[{name!r}] to have shape {want[name]}, got {arr.shape}."
-            )
+        if name in _PER_FRAME:
+            ok = [(T,) + tails.get(name, ())]
+        else:  # velocities: T - 1 rows, or T (the last row, from a matrix(), is unused)
+            ok = [(T - 1,) + tails[name], (T,) + tails[name]]
+        if arr.shape not in ok:
+            want = " or ".join(str(s) for s in ok)
+            raise ValueError(f"Expected features[{name!r}] to have shape {want}, got {arr.shape}.")
+        if name not in _PER_FRAME:
+            a[name] = arr[: T - 1]
         if not np.isfinite(arr).all():
             raise ValueError(f"features[{name!r}] has non-finite values.")
     return a
