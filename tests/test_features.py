@@ -454,6 +454,7 @@ def test_bad_inputs():
         dirinv.features(m.local_quat, "z")
     with pytest.raises(ValueError, match="kind='dif' uses motion.facing"):
         dirinv.features(m, "z", kind="dif")
+    assert dirinv.features(m, "x", kind="dif").direction == (1.0, 0.0, 0.0)  # the facing
     with pytest.raises(ValueError, match="kind='gf' uses no direction"):
         dirinv.features(m, "x", kind="gf")
     with pytest.raises(ValueError, match="Expected `direction` to be one of"):

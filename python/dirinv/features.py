@@ -474,6 +474,14 @@ def _resolve_direction(direction: Any, motion: Any) -> Tuple[float, float, float
     return parse_direction(getattr(res, "direction", res), "motion_direction(...).direction")
 
 
+def _is_facing(direction: Any, motion: Any, kind: str) -> bool:
+    """DIF accepts an explicit direction only when it is the motion's facing axis."""
+    if kind != "dif":
+        return False
+    d = parse_direction(direction)
+    return bool(np.allclose(d, parse_direction(motion.facing, "facing"), rtol=0, atol=1e-12))
+
+
 def _check_motion(motion: Any) -> None:
     for attr in ("root_pos", "local_quat", "joint_names", "global_quat", "global_positions"):
         if not hasattr(motion, attr):
@@ -505,7 +513,7 @@ def features(
         :func:`dirinv.search.motion_direction` (``method="auto"``) for the clip's motion
         direction. An axis name ("z", "-x") or any non-zero 3-vector is used as given.
         DIF always uses ``motion.facing`` and GF no direction: for those, leave the default
-        (``"auto"`` or None).
+        (``"auto"`` or None; DIF also accepts ``motion.facing`` itself).
     kind : {"dim", "dif", "gf"}
     rotation : {"quat", "6d"}, keyword-only
         Joint rotation encoding: sign-continuous (x, y, z, w) quaternions, or the 6D
@@ -550,7 +558,11 @@ def features(
     rotation = _parse_rotation(rotation)
     root_pos_in = np.asarray(motion.root_pos)
     out_dtype = _parse_dtype(dtype, root_pos_in, np.asarray(motion.local_quat))
-    if kind in ("gf", "dif") and not _is_auto(direction):
+    if (
+        kind in ("gf", "dif")
+        and not _is_auto(direction)
+        and not _is_facing(direction, motion, kind)
+    ):
         other = "motion.facing" if kind == "dif" else "no direction"
         raise ValueError(
             f"kind={kind!r} uses {other}; got `direction`={direction!r}. Use kind='dim' "
