@@ -27,6 +27,16 @@ from .samples import sample_path, samples
 
 __version__ = _core.__version__
 
+
+def __getattr__(name: str):
+    # ``dirinv.plot`` on first use, so that importing dirinv never imports matplotlib.
+    if name == "plot":
+        import importlib
+
+        return importlib.import_module(".plot", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
     "canonicalize",
     "canonicalize_with_vectors",
