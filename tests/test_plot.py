@@ -288,3 +288,34 @@ def test_auto_without_motion_direction(monkeypatch):
     monkeypatch.delattr(dirinv, "motion_direction", raising=False)
     with pytest.raises(ValueError, match="needs dirinv.motion_direction"):
         dplot.plot_feature_dif_dim(_flip(10), None, "auto")
+
+
+class _FakeResult:
+    def __init__(self, d):
+        self.direction = np.asarray(d, dtype=np.float64)
+        self.clearance = 1.0
+        self.worst_frame = 0
+
+
+def test_uses_motion_direction_when_present(monkeypatch, tmp_path):
+    calls = []
+
+    def fake(quat, method="exact", **kw):
+        calls.append(method)
+        return _FakeResult([0.0, 0.0, 1.0])
+
+    monkeypatch.setattr(dirinv, "motion_direction", fake, raising=False)
+    q = _flip(30)
+    fig = dplot.plot_clearance(q)  # defaults: facing, lateral, optimum
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert [lb.split(" =")[0] for lb in labels[1:]] == ["facing X", "lateral Z", "optimum"]
+    assert calls == ["exact"]
+    fig = dplot.plot_feature_dif_dim(q, None, "auto")
+    assert calls[-1] == "auto"
+    assert "r = +z" in fig.axes[0].get_lines()[1].get_label()
+    # A result object is accepted as a direction, too.
+    dplot.plot_sphere(q, {"best": _FakeResult([0.0, 0.0, 2.0])}, field=False)
+    paths = dplot.plot_report(q, tmp_path, name="a b/c")
+    assert sorted(p.name for p in paths.values()) == [
+        "a_b_c_clearance.png", "a_b_c_features.png", "a_b_c_sphere.png",
+    ]  # fmt: skip

@@ -359,7 +359,8 @@ def plot_sphere(
         Draw each direction's clearance circles.
     elev, azim : float, optional
         Camera elevation and azimuth in degrees (matplotlib 3D convention, in plot axes where
-        the root's ``up`` axis is vertical). Default: a view from above the facing side.
+        the root's ``up`` axis is vertical). Default: oblique to the trajectory's plane,
+        towards its mean.
     ax : matplotlib 3D Axes, optional
         Draw into this axes (``projection="3d"``) instead of a new figure.
     path : str or Path, optional
@@ -429,22 +430,22 @@ def plot_sphere(
         return np.asarray(v)[..., perm]
 
     pp = P(p)
-    # Camera: 40 degrees from the last direction (sign chosen to look from above) towards
-    # the clip's mean p_t, so that pole and trajectory are both on the visible side.
+    # Camera: 50 degrees from the normal n of the great circle that best fits p_t (the
+    # least-variance axis of the p_t) towards their mean, so that a circle-like trajectory
+    # is seen obliquely (neither edge-on nor on the rim) and a cluster lies in front.
     if elev is None or azim is None:
-        rc = P(dirs[labels[-1]])
-        if rc[2] < 0:
-            rc = -rc
+        evals, evecs = np.linalg.eigh(pp.T @ pp / len(pp))
+        n = evecs[:, 0]
+        if n[2] < -1e-9 or (abs(n[2]) <= 1e-9 and n @ P(dirs[labels[-1]]) < 0):
+            n = -n
         w = pp.mean(axis=0)
-        w = w - (w @ rc) * rc
+        w = w - (w @ n) * n
         if np.linalg.norm(w) < 0.1:
-            w = np.array([0.0, 0.0, 1.0]) - rc[2] * rc
-        if np.linalg.norm(w) < 0.1:
-            w = np.cross(rc, [1.0, 0.0, 0.0])
-        w /= np.linalg.norm(w)
-        cam = math.cos(math.radians(40)) * rc + math.sin(math.radians(40)) * w
+            w = evecs[:, 2] if evecs[2, 2] >= 0 else -evecs[:, 2]
+        w = w / np.linalg.norm(w)
+        cam = math.cos(math.radians(50)) * n + math.sin(math.radians(50)) * w
         if elev is None:
-            elev = math.degrees(math.asin(max(-1.0, min(1.0, cam[2]))))
+            elev = math.degrees(math.asin(max(-1.0, min(1.0, float(cam[2])))))
         if azim is None:
             azim = math.degrees(math.atan2(cam[1], cam[0]))
     ax.view_init(elev=elev, azim=azim)
@@ -476,16 +477,38 @@ def plot_sphere(
     # and the silhouette.
     grid_color = "#BDBDBD"
     s = np.linspace(0, 2 * math.pi, 241)
+    rings, widths = [], []
     for lat in range(-60, 90, 30):
         la = math.radians(lat)
-        ring = np.stack(
-            [math.cos(la) * np.cos(s), math.cos(la) * np.sin(s), math.sin(la) + 0 * s], 1
+        rings.append(
+            np.stack([math.cos(la) * np.cos(s), math.cos(la) * np.sin(s), math.sin(la) + 0 * s], 1)
         )
-        draw_curve(ring, grid_color, 1.0 if lat == 0 else 0.5, 2)
+        widths.append(1.0 if lat == 0 else 0.5)
     for lon in range(0, 180, 30):
         lo = math.radians(lon)
-        ring = np.stack([np.cos(s) * math.cos(lo), np.cos(s) * math.sin(lo), np.sin(s)], 1)
-        draw_curve(ring, grid_color, 1.0 if lon % 90 == 0 else 0.5, 2)
+        rings.append(np.stack([np.cos(s) * math.cos(lo), np.cos(s) * math.sin(lo), np.sin(s)], 1))
+        widths.append(1.0 if lon % 90 == 0 else 0.5)
+    # One collection for the front and one for the back: far fewer artists to draw.
+    front_segs: List[np.ndarray] = []
+    front_w: List[float] = []
+    back_segs: List[np.ndarray] = []
+    back_w: List[float] = []
+    for ring, lw in zip(rings, widths):
+        vis = front(ring)
+        for lo_, hi_ in _runs(vis):
+            front_segs.append(ring[max(lo_ - 1, 0) : hi_ + 1])
+            front_w.append(lw)
+        for lo_, hi_ in _runs(~vis):
+            back_segs.append(ring[lo_ : hi_ + 1])
+            back_w.append(lw * 0.8)
+    for segs_, ws_, z_, style_ in (
+        (front_segs, front_w, 2, dict()),
+        (back_segs, back_w, 1, dict(alpha=0.3, linestyles=(0, (3, 2)))),
+    ):
+        if segs_:
+            coll = Line3DCollection(segs_, colors=grid_color, linewidths=ws_, **style_)
+            coll.set_zorder(z_)
+            ax.add_collection3d(coll, autolim=False)
     u_s, v_s = _basis(eye)
     sil = np.cos(s)[:, None] * u_s + np.sin(s)[:, None] * v_s
     ax.plot(*sil.T, color="#707070", lw=1.3, zorder=2)
@@ -681,11 +704,14 @@ def plot_sphere(
     traj = [to_px(v) for v in (dense if clip.T > 1 else pp)[::step] if v @ eye >= 0]
     obstacles = anchors + traj
     boxes: List[Tuple[float, float, float, float]] = []  # centre x, y, half width, half height
+    (x0, y0), (x1, y1) = ax.bbox.get_points()
 
     def clashes(cx: float, cy: float, hw: float, hh: float) -> bool:
         for bx, by, bw, bh in boxes:
             if abs(cx - bx) < hw + bw and abs(cy - by) < hh + bh:
                 return True
+        if not (x0 + hw < cx < x1 - hw and y0 + hh < cy < y1 - hh):
+            return True
         for ax_, ay_ in obstacles:
             if abs(cx - ax_) < hw + 3 * px_per_pt and abs(cy - ay_) < hh + 3 * px_per_pt:
                 return True
@@ -724,6 +750,9 @@ def plot_sphere(
             zorder=12, annotation_clip=False, **style,
         )  # fmt: skip
         ann.set_in_layout(False)
+    if legend_ax is not None:
+        # Our own figure: keep the layout just computed rather than redo it on saving.
+        fig.set_layout_engine("none")
     _save(fig, path, dpi)
     return fig
 
@@ -915,13 +944,15 @@ def plot_feature_dif_dim(
 
     jd, jdi = jump(f_dif)
     jm, _ = jump(f_dim)
-    ax.plot(x, f_dif, color="#D55E00", lw=2.0, marker="o", ms=3.5,
+    # DIM wide underneath, DIF narrow on top: both stay visible where they agree.
+    mk = dict(marker="o", ms=3.5) if clip.T <= 200 else {}
+    ax.plot(x, f_dif, color="#D55E00", lw=1.8, zorder=3, **mk,
             label=f"DIF, r = {_fmt_vec(r_dif)} (min clearance {c_dif.min():.1f}°): "
-                  f"largest step {jd:.3g}")  # fmt: skip
-    ax.plot(x, f_dim, color="#009E73", lw=2.0, marker="o", ms=3.5,
+                  f"largest step {jd:.3g} per frame")  # fmt: skip
+    ax.plot(x, f_dim, color="#009E73", lw=3.4, alpha=0.85, zorder=2, **mk,
             label=f"DIM, r = {_fmt_vec(r_dim)} (min clearance {c_dim.min():.1f}°): "
-                  f"largest step {jm:.3g}")  # fmt: skip
-    if clip.T > 1 and jd > 0:
+                  f"largest step {jm:.3g} per frame")  # fmt: skip
+    if clip.T > 1 and jd > 2 * jm:
         ax.annotate(
             "largest DIF step",
             xy=(0.5 * (x[jdi] + x[jdi + 1]), 0.5 * (f_dif[jdi] + f_dif[jdi + 1])),
