@@ -319,3 +319,10 @@ def test_uses_motion_direction_when_present(monkeypatch, tmp_path):
     assert sorted(p.name for p in paths.values()) == [
         "a_b_c_clearance.png", "a_b_c_features.png", "a_b_c_sphere.png",
     ]  # fmt: skip
+
+
+def test_docstring_examples_run():
+    import doctest
+
+    res = doctest.testmod(dplot, optionflags=doctest.ELLIPSIS)
+    assert res.attempted >= 4 and res.failed == 0
