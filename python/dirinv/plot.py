@@ -1046,7 +1046,7 @@ def plot_clearance(
     x, xlabel = clip.times(phase)
     _mpl()
     if ax is None:
-        fig = _new_figure((9.0, 4.6))
+        fig = _new_figure((9.0, 5.4))
         ax = fig.add_subplot()
     else:
         fig = ax.figure
@@ -1088,7 +1088,8 @@ def plot_clearance(
     ax.set_ylabel("clearance (degrees)", fontsize=_FONT)
     ax.tick_params(labelsize=_FONT - 1)
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=_FONT - 2, loc="upper left", bbox_to_anchor=(1.01, 1.0), framealpha=0.9)
+    ax.legend(fontsize=_FONT - 1, loc="upper center", bbox_to_anchor=(0.5, -0.14), ncol=2,
+              frameon=False)  # fmt: skip
     head = f"{clip.name}: " if clip.name else ""
     ax.set_title(
         title
