@@ -214,6 +214,13 @@ def test_import_is_lazy():
     code = "import dirinv, sys; dirinv.plot; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+    # Plotting never touches pyplot (no global backend or figure registry is changed).
+    code = (
+        "import dirinv.plot, sys; dirinv.plot.plot_clearance([[0, 0, 0, 1.0]], 'x'); "
+        "print('matplotlib' in sys.modules, 'matplotlib.pyplot' in sys.modules)"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "True False"
 
 
 def test_missing_matplotlib_message(monkeypatch):
@@ -326,3 +333,17 @@ def test_docstring_examples_run():
 
     res = doctest.testmod(dplot, optionflags=doctest.ELLIPSIS)
     assert res.attempted >= 4 and res.failed == 0
+
+
+def test_direction_forms():
+    q = _flip(20)
+    forms = [(0.0, 0.0, 1.0), [0, 0, 1], np.array([0.0, 0.0, 3.0]), "z", _FakeResult([0, 0, 1])]
+    for d in forms:
+        fig = dplot.plot_clearance(q, d)
+        lines = [ln for ln in fig.axes[0].get_lines() if len(ln.get_xdata()) == 20]
+        assert len(lines) == 1
+        np.testing.assert_allclose(lines[0].get_ydata(), 90.0, atol=1e-9)
+    fig = dplot.plot_clearance(q, ["x", (0, 0, 1)])
+    assert len([ln for ln in fig.axes[0].get_lines() if len(ln.get_xdata()) == 20]) == 2
+    with pytest.raises(ValueError, match="twice"):
+        dplot.plot_clearance(q, ["x", "x"])

@@ -222,8 +222,15 @@ def _directions(directions: Any, clip: _Clip) -> OrderedDict[str, np.ndarray]:
         items = list(_default_directions(clip).items())
     elif isinstance(directions, Mapping):
         items = [(str(k), v) for k, v in directions.items()]
-    elif isinstance(directions, str) or (
-        isinstance(directions, np.ndarray) and directions.ndim == 1
+    elif (
+        isinstance(directions, str)
+        or hasattr(directions, "direction")
+        or (isinstance(directions, np.ndarray) and directions.ndim == 1)
+        or (
+            isinstance(directions, (list, tuple))
+            and len(directions) == 3
+            and all(isinstance(c, (int, float, np.number)) for c in directions)
+        )
     ):
         items = [(_spec_label(directions), directions)]
     elif isinstance(directions, Sequence) or isinstance(directions, np.ndarray):
