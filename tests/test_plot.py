@@ -347,3 +347,24 @@ def test_direction_forms():
     assert len([ln for ln in fig.axes[0].get_lines() if len(ln.get_xdata()) == 20]) == 2
     with pytest.raises(ValueError, match="twice"):
         dplot.plot_clearance(q, ["x", "x"])
+
+
+def test_motion_facing_z_and_z_up(tmp_path):
+    # A two-joint rig facing +Z in a Z-up world, pitching forward about its lateral +X axis.
+    t = np.linspace(0, np.pi / 2, 30)
+    q = np.stack([np.sin(t / 2), 0 * t, 0 * t, np.cos(t / 2)], axis=1)
+    local = np.stack([q, np.tile([0.0, 0, 0, 1], (30, 1))], axis=1)
+    m = dirinv.Motion(["hips", "Head"], [-1, 0], [[0, 0, 0], [0, 0, 0.5]], 1 / 60, "z",
+                      np.zeros((30, 3)), local, facing=(0, 1, 0), lateral=(1, 0, 0),
+                      name="pitch")  # fmt: skip
+    fig = dplot.plot_clearance(m)
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert labels[1].startswith("facing Y = +y: min 0.0°")
+    assert labels[2].startswith("lateral X = +x: min 90.0°")
+    fig = dplot.plot_feature_dif_dim(m, None, "lateral", component="y")
+    assert "Head" in fig.axes[0].get_title()
+    assert fig.axes[0].get_xlabel() == "time (s)"
+    paths = dplot.plot_report(m, tmp_path, dim_direction="x")
+    for p in paths.values():
+        _assert_image(p)
+    assert paths["sphere"].name == "pitch_sphere.png"

@@ -933,7 +933,7 @@ def plot_feature_dif_dim(
     c_dim = _clearance_deg(clip, r_dim)
 
     if ax is None:
-        fig = _new_figure((9.0, 4.8))
+        fig = _new_figure((9.0, 5.6))
         ax = fig.add_subplot()
     else:
         fig = ax.figure
@@ -969,15 +969,14 @@ def plot_feature_dif_dim(
             color="#A04000",
             arrowprops=dict(arrowstyle="->", color="#A04000"),
         )
+    handles, labels = ax.get_legend_handles_labels()
     if np.any(c_dif < thr):
         from matplotlib.patches import Patch
 
-        handles, labels = ax.get_legend_handles_labels()
         handles.append(Patch(color="#D55E00", alpha=0.12))
         labels.append(f"DIF clearance < {thr:g}° (facing axis near vertical)")
-        ax.legend(handles, labels, fontsize=_FONT - 2, loc="best", framealpha=0.9)
-    else:
-        ax.legend(fontsize=_FONT - 2, loc="best", framealpha=0.9)
+    ax.legend(handles, labels, fontsize=_FONT - 1, loc="upper center",
+              bbox_to_anchor=(0.5, -0.14), frameon=False)  # fmt: skip
     ax.set_xlabel(xlabel, fontsize=_FONT)
     ax.set_ylabel(f"{cname} (invariant frame)", fontsize=_FONT)
     ax.tick_params(labelsize=_FONT - 1)
