@@ -16,3 +16,20 @@ def test_samples_are_bundled_with_licence():
     paths = dirinv.samples()
     assert len(paths) >= 4
     assert (paths[0].parent / "LICENSE.txt").is_file()
+
+
+def test_atomic_outputs_get_ordinary_permissions(tmp_path):
+    import os
+    import stat
+
+    from dirinv._files import atomic_savez, atomic_write_bytes
+
+    mask = os.umask(0o022)
+    try:
+        a = atomic_write_bytes(tmp_path / "a.bin", b"x")
+        b = atomic_savez(tmp_path / "b.npz", x=np.zeros(3))
+    finally:
+        os.umask(mask)
+    for p in (a, b):
+        assert stat.S_IMODE(p.stat().st_mode) == 0o644
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a.bin", "b.npz"]

@@ -8,6 +8,13 @@ from pathlib import Path
 from typing import Any, Union
 
 
+def _umask_mode() -> int:
+    """0o666 less the process umask: the mode a plain ``open(path, "w")`` would give."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
 def atomic_savez(path: Union[str, Path], **arrays: Any) -> Path:
     """``np.savez_compressed`` into a temporary file in the same folder, then ``os.replace``."""
     import numpy as np
@@ -22,6 +29,7 @@ def atomic_savez(path: Union[str, Path], **arrays: Any) -> Path:
             np.savez_compressed(f, **arrays)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, _umask_mode())  # mkstemp makes 0600; outputs are ordinary files
         os.replace(tmp, path)
     except BaseException:
         try:
@@ -42,6 +50,7 @@ def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
             f.write(data)
             f.flush()
             os.fsync(f.fileno())
+        os.chmod(tmp, _umask_mode())  # mkstemp makes 0600; outputs are ordinary files
         os.replace(tmp, path)
     except BaseException:
         try:
