@@ -78,6 +78,14 @@ def _check_out(out: Any, shape: Tuple[int, ...], dtype: np.dtype, name: str = "o
     return out
 
 
+def _apart(arr: np.ndarray, *outs: np.ndarray) -> np.ndarray:
+    """``arr``, copied if it may share memory with an output (``out=`` an input, in place):
+    the core borrows inputs and outputs separately and must never see them overlap."""
+    if any(np.may_share_memory(arr, o) for o in outs):
+        return arr.copy()
+    return arr
+
+
 def _index_text(flat: int, materialised: Tuple[int, ...], original: Tuple[int, ...]) -> str:
     """Maps a flat row of a broadcast batch back to an index into the user's own array."""
     if len(materialised) == 0:
@@ -109,10 +117,8 @@ class _Rows:
                 text = f"{arg}{where} has zero norm"
             else:
                 text = f"{arg}{where} is not finite (NaN or infinity)"
-            raise ValueError(
-                f"{text}; every row of `{arg}` must be a finite, non-zero "
-                f"{'quaternion' if arg != 'vectors' else 'vector'}."
-            ) from None
+            what = "finite vector" if arg == "vectors" else "finite, non-zero quaternion"
+            raise ValueError(f"{text}; every row of `{arg}` must be a {what}.") from None
         return False
 
 
@@ -128,7 +134,7 @@ def _rows_call(fn, quat, direction, up, scalar_first, width, out):
     batch = q.shape[:-1]
     shape = batch + ((width,) if width else ())
     res = _check_out(out, shape, q.dtype)
-    qc = np.ascontiguousarray(q)
+    qc = _apart(np.ascontiguousarray(q), res)
     with _Rows(quat=(batch, batch)):
         fn(qc.reshape(-1), d, up, sf, res.reshape(-1))
     return _scalar_or_array(res, out)
@@ -358,8 +364,8 @@ def multiply(
     except ValueError:
         raise ValueError(f"Shapes of `a` {qa.shape} and `b` {qb.shape} do not broadcast.") from None
     res = _check_out(out, batch + (4,), dtype)
-    aa = np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype)
-    bb = np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype)
+    aa = _apart(np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype), res)
+    bb = _apart(np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype), res)
     with _Rows(a=(batch, qa.shape[:-1]), b=(batch, qb.shape[:-1])):
         _core.multiply(aa.reshape(-1), bb.reshape(-1), bool(scalar_first), res.reshape(-1))
     return res
@@ -395,6 +401,7 @@ def rotate(
     dtype = result_dtype(q, v)
     qq, vv, k, full, prefix = _frames_inputs(q, v, dtype)
     res = _check_out(out, full + (3,), dtype)
+    qq, vv = _apart(qq, res), _apart(vv, res)
     with _Rows(quat=(prefix, q.shape[:-1]), vectors=(full, v.shape[:-1])):
         _core.rotate(qq.reshape(-1), vv.reshape(-1), k, bool(scalar_first), res.reshape(-1))
     return res
@@ -443,6 +450,7 @@ def to_invariant(
     dtype = result_dtype(q, v)
     qq, vv, k, full, prefix = _frames_inputs(q, v, dtype)
     res = _check_out(out, full + (3,), dtype)
+    qq, vv = _apart(qq, res), _apart(vv, res)
     with _Rows(quat=(prefix, q.shape[:-1]), vectors=(full, v.shape[:-1])):
         _core.to_invariant(qq.reshape(-1), vv.reshape(-1), k, d, up, sf, res.reshape(-1))
     return res
@@ -504,8 +512,10 @@ def canonicalize_with_vectors(
             raise TypeError("`out` must be a tuple (quat_out, vectors_out).")
         oq = _check_out(out[0], batch + (4,), dtype, "out[0]")
         ov = _check_out(out[1], v.shape, dtype, "out[1]")
-    qc = np.ascontiguousarray(q, dtype=dtype)
-    vc = np.ascontiguousarray(v, dtype=dtype)
+        if np.may_share_memory(oq, ov):
+            raise ValueError("`out[0]` and `out[1]` must not overlap.")
+    qc = _apart(np.ascontiguousarray(q, dtype=dtype), oq, ov)
+    vc = _apart(np.ascontiguousarray(v, dtype=dtype), oq, ov)
     with _Rows(quat=(batch, batch), vectors=(v.shape[:-1], v.shape[:-1])):
         _core.canonicalize_with_vectors(
             qc.reshape(-1), vc.reshape(-1), k, d, up, sf, oq.reshape(-1), ov.reshape(-1)

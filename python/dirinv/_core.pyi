@@ -1,0 +1,126 @@
+"""Type stubs of ``dirinv._core``, the compiled PyO3 layer over the Rust core.
+
+These are the low-level entry points: every buffer is a flat (1-D), C-contiguous NumPy array
+of float32 or float64, all of one dtype per call, and results are written into ``out``. The
+public, validated NumPy API is :mod:`dirinv._api` (re-exported by :mod:`dirinv`); call these
+directly only with buffers prepared the same way.
+
+Conventions: ``direction`` is a unit 3-vector in the root frame, ``up`` is ``"y"`` or ``"z"``,
+``scalar_first`` selects (w, x, y, z) rows over (x, y, z, w). ``k`` is the number of vectors
+per quaternion (the quaternions are constant over the trailing broadcast axes).
+
+Errors: a bad row raises :class:`RowError` (a ``ValueError``) with
+``args == (message, argument, flat_row, problem)``, ``problem`` being ``"zero norm"`` or
+``"not finite"``; bad lengths or directions raise ``ValueError``; buffers of another dtype
+raise ``TypeError``.
+"""
+
+from typing import Tuple, TypeVar, Union
+
+import numpy as np
+import numpy.typing as npt
+
+__all__ = [
+    "__version__",
+    "RowError",
+    "set_num_threads",
+    "get_num_threads",
+    "yaw_angle",
+    "yaw_quat",
+    "canonicalize",
+    "clearance",
+    "multiply",
+    "rotate",
+    "to_invariant",
+    "canonicalize_with_vectors",
+]
+
+__version__: str
+
+_Float = TypeVar("_Float", np.float32, np.float64)
+_Vec3 = Union[Tuple[float, float, float], "list[float]"]
+
+class RowError(ValueError):
+    """A row of an input batch is unusable. args: (message, argument, flat row, problem)."""
+
+    args: Tuple[str, str, int, str]  # type: ignore[assignment]
+
+def set_num_threads(n: int) -> None:
+    """Sets the number of worker threads dirinv uses; 0 restores the default."""
+
+def get_num_threads() -> int:
+    """The number of worker threads dirinv uses now."""
+
+def yaw_angle(
+    quat: npt.NDArray[_Float],
+    direction: _Vec3,
+    up: str,
+    scalar_first: bool,
+    out: npt.NDArray[_Float],
+) -> None:
+    """theta in (-pi, pi] of each quaternion row (4 values) into ``out`` (1 value per row)."""
+
+def yaw_quat(
+    quat: npt.NDArray[_Float],
+    direction: _Vec3,
+    up: str,
+    scalar_first: bool,
+    out: npt.NDArray[_Float],
+) -> None:
+    """g_y (w >= 0) of each quaternion row into ``out`` (4 values per row, input layout)."""
+
+def canonicalize(
+    quat: npt.NDArray[_Float],
+    direction: _Vec3,
+    up: str,
+    scalar_first: bool,
+    out: npt.NDArray[_Float],
+) -> None:
+    """g_0 = g_y * g of each quaternion row into ``out`` (4 values per row, input layout)."""
+
+def clearance(
+    quat: npt.NDArray[_Float],
+    direction: _Vec3,
+    up: str,
+    scalar_first: bool,
+    out: npt.NDArray[_Float],
+) -> None:
+    """arccos(|g(r) . up|) in [0, pi/2] of each quaternion row into ``out`` (1 per row)."""
+
+def multiply(
+    a: npt.NDArray[_Float], b: npt.NDArray[_Float], scalar_first: bool, out: npt.NDArray[_Float]
+) -> None:
+    """Row-wise Hamilton product a * b of normalised rows; ``a``, ``b``, ``out`` of one length."""
+
+def rotate(
+    quat: npt.NDArray[_Float],
+    vectors: npt.NDArray[_Float],
+    k: int,
+    scalar_first: bool,
+    out: npt.NDArray[_Float],
+) -> None:
+    """Rotates the ``k`` vectors of each frame by its (normalised) quaternion."""
+
+def to_invariant(
+    quat: npt.NDArray[_Float],
+    vectors: npt.NDArray[_Float],
+    k: int,
+    direction: _Vec3,
+    up: str,
+    scalar_first: bool,
+    out: npt.NDArray[_Float],
+) -> None:
+    """Rotates the ``k`` vectors of each frame by g_y of its quaternion, in one pass."""
+
+def canonicalize_with_vectors(
+    quat: npt.NDArray[_Float],
+    vectors: npt.NDArray[_Float],
+    k: int,
+    direction: _Vec3,
+    up: str,
+    scalar_first: bool,
+    out_quat: npt.NDArray[_Float],
+    out_vectors: npt.NDArray[_Float],
+) -> None:
+    """canonicalize into ``out_quat`` and to_invariant of ``k`` vectors per frame into
+    ``out_vectors``, reading every input once."""

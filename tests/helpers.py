@@ -1,0 +1,84 @@
+"""Shared helpers of the test suite: random inputs, comparisons, paths to the real data."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
+DEEPMIMIC = DATA / "deepmimic"
+
+#: Named root axes, negative ones included.
+AXES = ["x", "y", "z", "-x", "-y", "-z"]
+#: Arbitrary (non-unit, mixed-sign) motion directions in the root frame.
+VECTORS = [(0.3, -0.2, 0.9), (1.0, 2.0, -3.0), (-0.05, 1.0, 0.02)]
+DIRECTIONS = AXES + VECTORS
+
+#: Tolerances per dtype: (absolute, relative) for values of order 1.
+TOL = {np.float64: 1e-12, np.float32: 1e-5}
+
+
+def random_quats(rng: np.random.Generator, shape, dtype=np.float64) -> np.ndarray:
+    """Random rotations, deliberately not unit (norms spread over [0.2, 5])."""
+    q = rng.normal(size=tuple(shape) + (4,))
+    q /= np.linalg.norm(q, axis=-1, keepdims=True)
+    q *= np.exp(rng.uniform(np.log(0.2), np.log(5.0), size=tuple(shape) + (1,)))
+    return q.astype(dtype)
+
+
+def yaw_about_up(phi, up: str) -> np.ndarray:
+    """Rotation(s) about +up by ``phi``, (x, y, z, w)."""
+    phi = np.asarray(phi, dtype=np.float64)
+    s, c = np.sin(phi / 2), np.cos(phi / 2)
+    z = np.zeros_like(phi)
+    parts = [z, s, z, c] if up == "y" else [z, z, s, c]
+    return np.stack(parts, axis=-1)
+
+
+def to_xyzw(q: np.ndarray, scalar_first: bool) -> np.ndarray:
+    return np.asarray(q)[..., [1, 2, 3, 0]] if scalar_first else np.asarray(q)
+
+
+def to_layout(q_xyzw: np.ndarray, scalar_first: bool) -> np.ndarray:
+    return np.asarray(q_xyzw)[..., [3, 0, 1, 2]] if scalar_first else np.asarray(q_xyzw)
+
+
+def rotation_distance(a, b) -> np.ndarray:
+    """Distance between quaternions as rotations, blind to the sign: min(|a - b|, |a + b|)
+    of the normalised inputs (any layout, as long as both share it)."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    a = a / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = b / np.linalg.norm(b, axis=-1, keepdims=True)
+    return np.minimum(np.linalg.norm(a - b, axis=-1), np.linalg.norm(a + b, axis=-1))
+
+
+def angle_distance(a, b) -> np.ndarray:
+    """|a - b| on the circle (so pi and -pi + tiny are close)."""
+    d = np.asarray(a, dtype=np.float64) - np.asarray(b, dtype=np.float64)
+    return np.abs(np.angle(np.exp(1j * d)))
+
+
+def assert_rotations_close(a, b, atol: float, mask=None) -> None:
+    d = rotation_distance(a, b)
+    if mask is not None:
+        d = d[mask]
+    if d.size:
+        worst = int(np.argmax(d))
+        assert d.max() <= atol, f"max rotation distance {d.max():.3g} > {atol:g} at {worst}"
+
+
+def assert_angles_close(a, b, atol: float, mask=None) -> None:
+    d = angle_distance(a, b)
+    if mask is not None:
+        d = d[mask]
+    if d.size:
+        assert d.max() <= atol, f"max angle distance {d.max():.3g} > {atol:g}"
+
+
+def deepmimic_clips():
+    """The motion clips of ../shared/data/deepmimic (not the character file), sorted."""
+    if not DEEPMIMIC.is_dir():
+        return []
+    return sorted(p for p in DEEPMIMIC.glob("humanoid3d_*.txt") if "character" not in p.name)
