@@ -70,9 +70,11 @@ def parse_direction(direction: Any, what: str = "direction") -> Vector3:
         raise ValueError(f"Expected `{what}` to be {_DIRECTION_HELP}, got shape {v.shape}.")
     if not np.all(np.isfinite(v)):
         raise ValueError(f"`{what}` must be finite, got {v.tolist()}.")
-    n = math.sqrt(float(v @ v))
-    if n == 0.0:
+    m = float(np.max(np.abs(v)))
+    if m == 0.0:
         raise ValueError(f"`{what}` must be a non-zero 3-vector, got {v.tolist()}.")
+    v = v / m  # largest magnitude first: tiny or huge vectors must not under/overflow
+    n = math.sqrt(float(v @ v))
     return (float(v[0] / n), float(v[1] / n), float(v[2] / n))
 
 

@@ -38,6 +38,8 @@ def _xyzw(quat: Any, scalar_first: bool) -> np.ndarray:
     q = np.asarray(quat, dtype=np.float64)
     if scalar_first:
         q = q[..., [1, 2, 3, 0]]
+    # Divide by the largest magnitude first so tiny or huge quaternions do not under/overflow.
+    q = q / np.max(np.abs(q), axis=-1, keepdims=True)
     return q / np.linalg.norm(q, axis=-1, keepdims=True)
 
 

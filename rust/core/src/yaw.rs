@@ -129,14 +129,45 @@ fn load<T: Real>(row: &[T], scalar_first: bool) -> core::result::Result<T::Quat,
         (row[0], row[1], row[2], row[3])
     };
     let n2 = x * x + y * y + z * z + w * w;
-    if !n2.is_finite() {
-        return Err(RowProblem::NonFinite);
-    }
-    if n2 == T::ZERO {
-        return Err(RowProblem::ZeroNorm);
+    // The squared norm is exact enough between these bounds (in f32 and f64 alike); outside
+    // them (NaN, zero, or squares that underflow or overflow) take the careful path.
+    if !(n2 >= T::from_f64(1e-30) && n2 <= T::from_f64(1e30)) {
+        return load_scaled(x, y, z, w);
     }
     let inv = T::ONE / n2.sqrt();
     Ok(T::quat(x * inv, y * inv, z * inv, w * inv))
+}
+
+/// Normalises a quaternion whose squared norm is not representable: divides by the largest
+/// magnitude first, so tiny and huge finite quaternions are fine and only rows that are
+/// exactly zero or hold NaN/infinity are rejected.
+#[cold]
+#[inline(never)]
+fn load_scaled<T: Real>(x: T, y: T, z: T, w: T) -> core::result::Result<T::Quat, RowProblem> {
+    let parts = [x, y, z, w];
+    if !parts.iter().all(|p| p.is_finite()) {
+        return Err(RowProblem::NonFinite);
+    }
+    let m = parts
+        .iter()
+        .fold(T::ZERO, |m, p| if p.abs() > m { p.abs() } else { m });
+    if m == T::ZERO {
+        return Err(RowProblem::ZeroNorm);
+    }
+    let [x, y, z, w] = parts.map(|p| p / m);
+    let inv = T::ONE / (x * x + y * y + z * z + w * w).sqrt();
+    Ok(T::quat(x * inv, y * inv, z * inv, w * inv))
+}
+
+/// `true` when every value of `row` is finite. `v * 0` is 0 for finite `v` and NaN for NaN
+/// or infinity, so the sum cannot overflow on large finite values (as a plain sum would).
+#[inline(always)]
+fn all_finite<T: Real>(row: &[T]) -> bool {
+    let mut acc = T::ZERO;
+    for v in row {
+        acc = acc + *v * T::ZERO;
+    }
+    acc.is_finite()
 }
 
 #[inline(always)]
@@ -226,6 +257,18 @@ fn check_len(what: &str, got: usize, expected: usize) -> Result<()> {
     }
 }
 
+/// `3 k frames`, the length of the vector buffers, or a shape error if it overflows.
+fn vector_len(k: usize, frames: usize) -> Result<usize> {
+    k.checked_mul(3)
+        .and_then(|s| s.checked_mul(frames))
+        .filter(|&n| n <= isize::MAX as usize / 4)
+        .ok_or_else(|| {
+            Error::Shape(format!(
+                "{k} vectors per quaternion over {frames} quaternions is too large"
+            ))
+        })
+}
+
 fn quat_error<T: Real>(quat: &[T], row: usize, scalar_first: bool) -> Error {
     let problem = match load(&quat[4 * row..4 * row + 4], scalar_first) {
         Err(p) => p,
@@ -246,7 +289,7 @@ fn frame_error<T: Real>(quat: &[T], vecs: &[T], k: usize, frame: usize, sf: bool
     let first = (0..k)
         .find(|&j| {
             let v = &vecs[3 * (frame * k + j)..3 * (frame * k + j) + 3];
-            !(v[0] + v[1] + v[2]).is_finite()
+            !all_finite(v)
         })
         .unwrap_or(0);
     Error::BadRow {
@@ -367,6 +410,7 @@ pub fn clearance<T: Real>(
 /// # Errors
 /// Shape mismatch, or the first zero-norm / non-finite row of `a` or `b`.
 pub fn multiply<T: Real>(a: &[T], b: &[T], scalar_first: bool, out: &mut [T]) -> Result<()> {
+    check_len("a", a.len(), 4 * (a.len() / 4))?;
     check_len("b", b.len(), a.len())?;
     check_len("out", out.len(), a.len())?;
     let bad = for_row_chunks(out, 4, 12, |r0, chunk| {
@@ -416,9 +460,10 @@ where
 {
     let frames = quat.len() / 4;
     check_len("quat", quat.len(), 4 * frames)?;
-    check_len("vectors", vecs.len(), 3 * k * frames)?;
-    check_len("out", out.len(), 3 * k * frames)?;
-    if k == 0 {
+    let need = vector_len(k, frames)?;
+    check_len("vectors", vecs.len(), need)?;
+    check_len("out", out.len(), need)?;
+    if need == 0 {
         return Ok(());
     }
     let stride = 3 * k;
@@ -435,11 +480,7 @@ where
             let Ok(q) = load::<T>(qrow, sf) else {
                 return Some(r0 + i);
             };
-            let mut acc = T::ZERO;
-            for v in vrow {
-                acc = acc + *v;
-            }
-            if !acc.is_finite() {
+            if !all_finite(vrow) {
                 return Some(r0 + i);
             }
             f(q, vrow, orow);
@@ -509,9 +550,14 @@ pub fn canonicalize_with_vectors<T: Real>(
 ) -> Result<()> {
     let frames = quat.len() / 4;
     check_len("quat", quat.len(), 4 * frames)?;
-    check_len("vectors", vecs.len(), 3 * k * frames)?;
+    let need = vector_len(k, frames)?;
+    check_len("vectors", vecs.len(), need)?;
     check_len("out quat", out_quat.len(), 4 * frames)?;
-    check_len("out vectors", out_vecs.len(), 3 * k * frames)?;
+    check_len("out vectors", out_vecs.len(), need)?;
+    if k == 0 {
+        // No vectors: a zero-width vector buffer cannot be split into row chunks.
+        return canonicalize(quat, dir, conv, out_quat);
+    }
     let d = dir.cast::<T>();
     let sf = conv.scalar_first;
     let stride = 3 * k;
@@ -529,11 +575,7 @@ pub fn canonicalize_with_vectors<T: Real>(
                     return Some(r);
                 };
                 let vrow = &vecs[stride * r..stride * (r + 1)];
-                let mut acc = T::ZERO;
-                for v in vrow {
-                    acc = acc + *v;
-                }
-                if !acc.is_finite() {
+                if !all_finite(vrow) {
                     return Some(r);
                 }
                 let (c, s, _, _) = yaw_cs(q, &d, conv.up);
@@ -612,6 +654,71 @@ mod tests {
         let mut out = vec![0.0f32; 100_000];
         let e = yaw_angle(&q, &d, Y, &mut out).unwrap_err();
         assert_eq!(e.to_string(), "quat[70000] has zero norm");
+    }
+
+    #[test]
+    fn tiny_and_huge_quaternions_are_normalised_not_rejected() {
+        let d = Direction::new([1.0, 0.0, 0.0], Up::Y).unwrap();
+        let g = [0.1, 0.7, -0.2, 0.6];
+        let mut want = [0.0; 4];
+        canonicalize(&g, &d, Y, &mut want).unwrap();
+        for scale in [1e-200, 1e-310, 1e200, 1e300] {
+            let q = g.map(|c| c * scale);
+            let mut got = [0.0; 4];
+            canonicalize(&q, &d, Y, &mut got).unwrap();
+            // Subnormal inputs carry fewer digits.
+            let tol = if scale < 1e-300 { 1e-12 } else { 1e-14 };
+            for i in 0..4 {
+                assert!((got[i] - want[i]).abs() < tol, "scale {scale}: {got:?}");
+            }
+        }
+        let q32 = [1e-30f32, 0.0, 0.0, 1e-30];
+        let mut t = [0.0f32];
+        yaw_angle(&q32, &d, Y, &mut t).unwrap();
+        let mut t32 = [0.0f32; 4];
+        yaw_quat(&[3e38f32, 0.0, 0.0, 3e38], &d, Y, &mut t32).unwrap();
+        assert!(t32.iter().all(|v| v.is_finite()));
+        let e = yaw_angle(&[0.0f32, -0.0, 0.0, 0.0], &d, Y, &mut t).unwrap_err();
+        assert_eq!(e.to_string(), "quat[0] has zero norm");
+        let e = yaw_angle(&[f32::INFINITY, 0.0, 0.0, 1.0], &d, Y, &mut t).unwrap_err();
+        assert_eq!(e.to_string(), "quat[0] is not finite (NaN or infinity)");
+    }
+
+    #[test]
+    fn large_finite_vectors_are_not_called_non_finite() {
+        let d = Direction::new([1.0, 0.0, 0.0], Up::Y).unwrap();
+        let q = [0.0, 0.0, 0.0, 1.0];
+        let v = [1e308, 1e308, 1e308];
+        let mut o = [0.0; 3];
+        to_invariant(&q, &v, 1, &d, Y, &mut o).unwrap();
+        assert_eq!(o, v);
+        let v = [1.0, f64::INFINITY, 0.0, 1.0, 2.0, 3.0];
+        let mut o = [0.0; 6];
+        let e = rotate(&q, &v, 2, false, &mut o).unwrap_err();
+        assert_eq!(e.to_string(), "vectors[0] is not finite (NaN or infinity)");
+    }
+
+    #[test]
+    fn bad_lengths_are_errors_not_panics() {
+        let d = Direction::new([1.0, 0.0, 0.0], Up::Y).unwrap();
+        let mut o = [0.0; 5];
+        assert!(multiply(&[1.0; 5], &[1.0; 5], false, &mut o).is_err());
+        let mut o = [0.0; 3];
+        assert!(rotate(
+            &[0.0, 0.0, 0.0, 1.0],
+            &[1.0; 3],
+            usize::MAX / 2,
+            false,
+            &mut o
+        )
+        .is_err());
+        // No vectors at all, on a batch large enough to go parallel.
+        let q: Vec<f64> = (0..4 * 40_000).map(|i| (i % 4) as f64 + 1.0).collect();
+        let mut oq = vec![0.0; q.len()];
+        canonicalize_with_vectors(&q, &[], 0, &d, Y, &mut oq, &mut []).unwrap();
+        let mut want = vec![0.0; q.len()];
+        canonicalize(&q, &d, Y, &mut want).unwrap();
+        assert_eq!(oq, want);
     }
 
     #[test]
