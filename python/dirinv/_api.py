@@ -86,6 +86,12 @@ def _apart(arr: np.ndarray, *outs: np.ndarray) -> np.ndarray:
     return arr
 
 
+def _padded(prefix: Tuple[int, ...], full: Tuple[int, ...]) -> Tuple[int, ...]:
+    """The quaternions' materialised batch ``prefix`` with the trailing broadcast axes they
+    are constant over as 1s, so a flat row maps back to a full index into ``quat``."""
+    return tuple(prefix) + (1,) * (len(full) - len(prefix))
+
+
 def _index_text(flat: int, materialised: Tuple[int, ...], original: Tuple[int, ...]) -> str:
     """Maps a flat row of a broadcast batch back to an index into the user's own array."""
     if len(materialised) == 0:
@@ -402,7 +408,7 @@ def rotate(
     qq, vv, k, full, prefix = _frames_inputs(q, v, dtype)
     res = _check_out(out, full + (3,), dtype)
     qq, vv = _apart(qq, res), _apart(vv, res)
-    with _Rows(quat=(prefix, q.shape[:-1]), vectors=(full, v.shape[:-1])):
+    with _Rows(quat=(_padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
         _core.rotate(qq.reshape(-1), vv.reshape(-1), k, bool(scalar_first), res.reshape(-1))
     return res
 
@@ -451,7 +457,7 @@ def to_invariant(
     qq, vv, k, full, prefix = _frames_inputs(q, v, dtype)
     res = _check_out(out, full + (3,), dtype)
     qq, vv = _apart(qq, res), _apart(vv, res)
-    with _Rows(quat=(prefix, q.shape[:-1]), vectors=(full, v.shape[:-1])):
+    with _Rows(quat=(_padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
         _core.to_invariant(qq.reshape(-1), vv.reshape(-1), k, d, up, sf, res.reshape(-1))
     return res
 

@@ -1,0 +1,440 @@
+"""Bad input gets ValueError / TypeError naming the argument and the first bad row; never a
+Rust panic (pyo3's PanicException, a BaseException, must never reach the caller)."""
+
+from __future__ import annotations
+
+import itertools
+import re
+
+import dirinv
+import numpy as np
+import pytest
+from dirinv import _core
+
+IDENT = [0.0, 0.0, 0.0, 1.0]
+ROW_FUNCS = [dirinv.yaw_angle, dirinv.yaw_quat, dirinv.canonicalize, dirinv.clearance]
+
+
+def _quat_calls():
+    """Every public function as f(quat) with the other arguments fixed and valid."""
+    calls = {f.__name__: f for f in ROW_FUNCS}
+    calls["rotate"] = lambda q, **kw: dirinv.rotate(q, np.ones(np.shape(q)[:-1] + (3,)), **kw)
+    calls["to_invariant"] = lambda q, **kw: dirinv.to_invariant(
+        q, np.ones(np.shape(q)[:-1] + (3,)), **kw
+    )
+    calls["cwv"] = lambda q, **kw: dirinv.canonicalize_with_vectors(
+        q, np.ones(np.shape(q)[:-1] + (2, 3)), **kw
+    )
+    calls["multiply a"] = lambda q, **kw: dirinv.multiply(q, np.ones(np.shape(q)), **kw)
+    return calls
+
+
+QUAT_CALLS = _quat_calls()
+NAME_OF = {"multiply a": "a"}
+
+
+def _arg(call: str) -> str:
+    return NAME_OF.get(call, "quat")
+
+
+# ----------------------------------------------------------------------------- shapes
+
+
+@pytest.mark.parametrize("call", list(QUAT_CALLS))
+@pytest.mark.parametrize("shape", [(3,), (5, 3), (2, 5), (7, 0), (4, 4, 1)], ids=str)
+def test_wrong_trailing_dimension(call, shape):
+    arg = _arg(call)
+    msg = re.escape(f"Expected `{arg}` to have shape (..., 4), got {shape}.")
+    with pytest.raises(ValueError, match=msg):
+        QUAT_CALLS[call](np.ones(shape))
+
+
+@pytest.mark.parametrize("fn", ROW_FUNCS, ids=lambda f: f.__name__)
+def test_scalar_quaternion(fn):
+    with pytest.raises(
+        ValueError, match=re.escape("Expected `quat` to have shape (..., 4), got ()")
+    ):
+        fn(1.0)
+
+
+def test_wrong_vector_dimension():
+    msg = re.escape("Expected `vectors` to have shape (..., 3), got (5, 4).")
+    with pytest.raises(ValueError, match=msg):
+        dirinv.rotate(np.ones((5, 4)), np.ones((5, 4)))
+    with pytest.raises(ValueError, match=msg):
+        dirinv.to_invariant(np.ones((5, 4)), np.ones((5, 4)))
+    with pytest.raises(
+        ValueError, match=re.escape("Expected `b` to have shape (..., 4), got (6, 3)")
+    ):
+        dirinv.multiply(np.ones((6, 4)), np.ones((6, 3)))
+    with pytest.raises(ValueError, match=re.escape("Expected `vectors` to have shape (..., 3)")):
+        dirinv.canonicalize_with_vectors(np.ones((5, 4)), np.ones((5, 2, 2)))
+
+
+@pytest.mark.parametrize(
+    "qb,vb", [((4,), (5,)), ((4, 1), (3, 5)), ((2, 3), (3, 2)), ((6,), (6, 5))], ids=str
+)
+def test_shapes_that_do_not_broadcast(qb, vb):
+    msg = re.escape(
+        f"Shapes of `quat` (..., 4) with batch {qb} and `vectors` (..., 3) with batch {vb} "
+        "do not broadcast."
+    )
+    for fn in (dirinv.rotate, dirinv.to_invariant):
+        with pytest.raises(ValueError, match=msg):
+            fn(np.ones(qb + (4,)), np.ones(vb + (3,)))
+
+
+def test_multiply_shapes_that_do_not_broadcast():
+    msg = re.escape("Shapes of `a` (6, 4) and `b` (5, 4) do not broadcast.")
+    with pytest.raises(ValueError, match=msg):
+        dirinv.multiply(np.ones((6, 4)), np.ones((5, 4)))
+
+
+def test_canonicalize_with_vectors_needs_one_group_per_quaternion():
+    msg = re.escape("Expected `vectors` to have shape (5, 'J', 3) for `quat` of shape (5, 4)")
+    for v in (np.ones((5, 3)), np.ones((4, 2, 3)), np.ones((1, 2, 3)), np.ones((5, 1, 2, 3))):
+        with pytest.raises(ValueError, match=msg):
+            dirinv.canonicalize_with_vectors(np.ones((5, 4)), v)
+
+
+def test_ragged_lists():
+    with pytest.raises(ValueError, match="`quat` is not a rectangular array"):
+        dirinv.yaw_angle([IDENT, [0.0, 1.0]])
+    with pytest.raises(ValueError, match="`vectors` is not a rectangular array"):
+        dirinv.rotate(IDENT, [[1.0, 2.0, 3.0], [1.0]])
+
+
+# ----------------------------------------------------------------------------- bad rows
+
+
+def _with_bad_row(shape, index, value):
+    q = np.tile(np.array(IDENT), shape + (1,))
+    q[index] = value
+    return q
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32], ids=lambda d: d.__name__)
+@pytest.mark.parametrize("call", list(QUAT_CALLS))
+def test_zero_norm_row_is_named(call, dtype):
+    arg = _arg(call)
+    q = _with_bad_row((50,), 37, 0.0).astype(dtype)
+    q[45] = 0.0  # a later bad row must not be the one reported
+    with pytest.raises(ValueError, match=re.escape(f"{arg}[37] has zero norm")):
+        QUAT_CALLS[call](q)
+
+
+@pytest.mark.parametrize("call", list(QUAT_CALLS))
+def test_multi_dim_index_is_named(call):
+    arg = _arg(call)
+    q = _with_bad_row((5, 9), (3, 7), 0.0)
+    with pytest.raises(ValueError, match=re.escape(f"{arg}[3, 7] has zero norm")):
+        QUAT_CALLS[call](q)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
+@pytest.mark.parametrize("call", list(QUAT_CALLS))
+def test_non_finite_row_is_named(call, bad):
+    arg = _arg(call)
+    q = _with_bad_row((5, 9), (2, 4, 1), bad)
+    msg = re.escape(f"{arg}[2, 4] is not finite (NaN or infinity)")
+    with pytest.raises(ValueError, match=msg):
+        QUAT_CALLS[call](q)
+
+
+def test_nan_beats_a_later_zero_and_vice_versa():
+    q = np.tile(np.array(IDENT), (10, 1))
+    q[3, 0], q[6] = np.nan, 0.0
+    with pytest.raises(ValueError, match=re.escape("quat[3] is not finite")):
+        dirinv.canonicalize(q)
+    q[3], q[2] = IDENT, 0.0
+    with pytest.raises(ValueError, match=re.escape("quat[2] has zero norm")):
+        dirinv.canonicalize(q)
+
+
+def test_first_bad_row_of_a_large_batch():
+    """Large enough to run in parallel chunks: the first bad row is still the one named."""
+    q = np.tile(np.array(IDENT, np.float32), (300_000, 1))
+    q[299_999, 0] = np.nan
+    q[170_001] = 0.0
+    q[170_000, 2] = np.inf
+    with pytest.raises(ValueError, match=re.escape("quat[170000] is not finite")):
+        dirinv.yaw_quat(q)
+
+
+def test_bad_rows_are_named_in_the_callers_own_shape():
+    """Under broadcasting the index is into the caller's array, not the broadcast one."""
+    v = np.ones((6, 5, 3))
+    q = _with_bad_row((6, 1), (4, 0), 0.0)  # (T, 1, 4) with (T, J, 3)
+    for fn in (dirinv.rotate, dirinv.to_invariant):
+        with pytest.raises(ValueError, match=re.escape("quat[4, 0] has zero norm")):
+            fn(q, v)
+    q = _with_bad_row((1, 5), (0, 2), 0.0)  # (1, J, 4) with (T, J, 3)
+    for fn in (dirinv.rotate, dirinv.to_invariant):
+        with pytest.raises(ValueError, match=re.escape("quat[0, 2] has zero norm")):
+            fn(q, v)
+    q = _with_bad_row((), (), 0.0)  # (4,) with (N, 3)
+    with pytest.raises(ValueError, match=re.escape("quat has zero norm")):
+        dirinv.rotate(q, v)
+    vv = np.ones((5, 3))  # vectors (J, 3) shared by all frames
+    vv[4, 2] = np.nan
+    with pytest.raises(ValueError, match=re.escape("vectors[4] is not finite")):
+        dirinv.to_invariant(np.tile(np.array(IDENT), (6, 1, 1)), vv)
+    a = _with_bad_row((5, 1), (3, 0), 0.0)
+    with pytest.raises(ValueError, match=re.escape("a[3, 0] has zero norm")):
+        dirinv.multiply(a, np.ones((1, 4, 4)))
+    with pytest.raises(ValueError, match=re.escape("b[3, 0] has zero norm")):
+        dirinv.multiply(np.ones((1, 4, 4)), a)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+def test_non_finite_vector_is_named(bad):
+    q = np.tile(np.array(IDENT), (4, 1, 1))
+    v = np.ones((4, 6, 3))
+    v[2, 3, 1] = bad
+    v[3, 0, 0] = bad
+    msg = re.escape("vectors[2, 3] is not finite (NaN or infinity); every row of `vectors` must be")
+    for call in (
+        lambda: dirinv.to_invariant(q, v),
+        lambda: dirinv.rotate(q, v),
+        lambda: dirinv.canonicalize_with_vectors(q[:, 0], v),
+    ):
+        with pytest.raises(ValueError, match=msg):
+            call()
+
+
+def test_zero_and_large_vectors_are_fine():
+    """Vectors are not normalised: zero ones are valid, so are large finite ones."""
+    q = np.array([IDENT, [0.0, 1.0, 0.0, 1.0]])
+    v = np.array([[0.0, 0.0, 0.0], [1e308, -1e308, 1e308]])
+    assert np.array_equal(dirinv.to_invariant(q[:1], v[:1]), v[:1])
+    res = dirinv.to_invariant(q[:1], v[1:])
+    assert np.array_equal(res, v[1:])
+    v32 = np.array([[3e38, 3e38, -3e38]], np.float32)
+    assert np.array_equal(dirinv.to_invariant(np.float32(IDENT), v32), v32)
+
+
+def test_tiny_and_huge_quaternions_are_fine():
+    """Quaternions are normalised: a finite non-zero one is valid whatever its scale."""
+    q = np.array([0.1, 0.7, -0.2, 0.6])
+    want = dirinv.canonicalize(q)
+    for s in (1e-150, 1e-200, 1e150, 1e300):
+        np.testing.assert_allclose(dirinv.canonicalize(q * s), want, rtol=0, atol=1e-14)
+    want32 = dirinv.canonicalize(q.astype(np.float32))
+    for s in (1e-20, 1e-30, 1e20, 1e37):
+        got = dirinv.canonicalize((q * s).astype(np.float32))
+        np.testing.assert_allclose(got, want32, rtol=0, atol=1e-6)
+
+
+# ----------------------------------------------------------------------------- conventions
+
+
+DIRECTION_HELP = re.escape("Expected `direction` to be one of 'x', 'y', 'z', '-x', '-y', '-z'")
+
+
+@pytest.mark.parametrize("fn", ROW_FUNCS, ids=lambda f: f.__name__)
+def test_bad_directions(fn):
+    with pytest.raises(ValueError, match=re.escape("`direction` must be a non-zero 3-vector")):
+        fn(IDENT, [0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=re.escape("`direction` must be a non-zero 3-vector")):
+        fn(IDENT, np.zeros(3, np.float32))
+    with pytest.raises(ValueError, match=re.escape("`direction` must be finite")):
+        fn(IDENT, [0.0, np.nan, 1.0])
+    with pytest.raises(ValueError, match=re.escape("`direction` must be finite")):
+        fn(IDENT, [np.inf, 0.0, 0.0])
+    for name in ("w", "xx", "", "+-x", "forward", "-"):
+        with pytest.raises(ValueError, match=DIRECTION_HELP + ".*got " + re.escape(repr(name))):
+            fn(IDENT, name)
+    for shape in ((2,), (4,), (1, 3), ()):
+        with pytest.raises(ValueError, match=DIRECTION_HELP + ".*got shape"):
+            fn(IDENT, np.ones(shape))
+    for obj in (object(), {"x": 1}, ["a", "b", "c"]):
+        with pytest.raises(TypeError, match=DIRECTION_HELP):
+            fn(IDENT, obj)
+
+
+def test_tiny_and_huge_directions_are_fine():
+    q = np.array([[0.1, 0.7, -0.2, 0.6]])
+    want = dirinv.yaw_angle(q, [1.0, 0.0, 1.0])
+    for s in (1e-300, 1e-320, 1e300):
+        np.testing.assert_allclose(dirinv.yaw_angle(q, [s, 0.0, s]), want, atol=1e-14)
+
+
+def test_direction_names_are_forgiving_about_case_and_sign():
+    q = np.array([[0.1, 0.7, -0.2, 0.6]])
+    assert np.array_equal(dirinv.yaw_angle(q, " X "), dirinv.yaw_angle(q, "x"))
+    assert np.array_equal(dirinv.yaw_angle(q, "+z"), dirinv.yaw_angle(q, "z"))
+    assert np.array_equal(dirinv.yaw_angle(q, "-Y"), dirinv.yaw_angle(q, [0, -1, 0]))
+
+
+@pytest.mark.parametrize("up", ["x", "", "yz", None, 1, "-y", b"y"])
+def test_bad_up(up):
+    msg = re.escape('`up` must be "y" or "z", got ' + repr(up))
+    for call in QUAT_CALLS.values():
+        if call is QUAT_CALLS["multiply a"] or call is QUAT_CALLS["rotate"]:
+            continue  # no `up` argument
+        with pytest.raises(ValueError, match=msg):
+            call(np.array([IDENT]), up=up)
+
+
+# ----------------------------------------------------------------------------- types
+
+
+BAD_TYPES = [
+    ["a", "b", "c", "d"],
+    "abcd",
+    np.array([[True, False, True, False]]),
+    np.ones((2, 4), complex),
+    np.array([IDENT], dtype=object),
+    None,
+    object(),
+]
+
+
+@pytest.mark.parametrize("bad", BAD_TYPES, ids=lambda b: type(b).__name__)
+def test_wrong_types_are_type_errors(bad):
+    for call, fn in QUAT_CALLS.items():
+        with pytest.raises(TypeError, match=re.escape(f"`{_arg(call)}` must hold real numbers")):
+            fn(bad)
+    with pytest.raises(TypeError, match=re.escape("`vectors` must hold real numbers")):
+        dirinv.rotate(IDENT, bad)
+    with pytest.raises(TypeError, match=re.escape("`vectors` must hold real numbers")):
+        dirinv.to_invariant(IDENT, bad)
+    with pytest.raises(TypeError, match=re.escape("`b` must hold real numbers")):
+        dirinv.multiply(IDENT, bad)
+
+
+# ----------------------------------------------------------------------------- never a panic
+
+
+def _nasty_quats():
+    q = np.tile(np.array(IDENT), (3, 1))
+    yield np.zeros((0, 4))
+    yield np.zeros((3, 0, 4))
+    yield np.full((3, 4), np.nan)
+    yield np.zeros((3, 4))
+    yield np.full((3, 4), 1e308)
+    yield np.full((3, 4), 5e-324)
+    yield np.broadcast_to(np.array(IDENT), (3, 4))  # zero strides, read-only
+    yield q[:, ::-1]
+    yield q.astype(np.float32)
+    yield np.asfortranarray(q)
+    yield np.ones((3, 5))
+    yield np.ones(4, np.int8)
+    yield [[]]
+    yield []
+
+
+def _nasty_vectors():
+    yield np.zeros((3, 0, 3))
+    yield np.full((3, 2, 3), np.inf)
+    yield np.full((3, 2, 3), 1e308)
+    yield np.broadcast_to(np.ones(3), (3, 2, 3))
+    yield np.ones((3, 2, 3), np.float32)[:, ::-1]
+    yield np.ones((3, 2, 4))
+    yield np.ones((4, 2, 3))
+    yield []
+
+
+def _must_not_panic(call, allowed=(ValueError, TypeError)) -> None:
+    """``call`` returns or raises one of ``allowed``; anything else (a PanicException above
+    all) fails the test."""
+    try:
+        call()
+    except allowed:
+        pass
+    except BaseException as e:  # noqa: BLE001 - the point of the test
+        raise AssertionError(f"{type(e).__module__}.{type(e).__name__}: {e}") from None
+
+
+def test_no_panic_on_nasty_public_input():
+    dirs = ["x", "-z", [0.0, 0.0, 0.0], [np.nan, 0, 1], [1e300, 0, 0], "auto?"]
+    for q in _nasty_quats():
+        for fn in ROW_FUNCS:
+            for d in dirs:
+                _must_not_panic(lambda fn=fn, q=q, d=d: fn(q, d))
+        _must_not_panic(lambda q=q: dirinv.multiply(q, q))
+        for v in _nasty_vectors():
+            for fn in (dirinv.rotate, dirinv.to_invariant, dirinv.canonicalize_with_vectors):
+                _must_not_panic(lambda fn=fn, q=q, v=v: fn(q, v))
+                _must_not_panic(lambda fn=fn, q=q, v=v: fn(np.asarray(q)[..., None, :], v))
+
+
+def test_no_panic_on_aliased_out():
+    q = np.tile(np.array(IDENT), (4, 1))
+    v = np.ones((4, 2, 3))
+    big = np.zeros(100)
+    for out in (q, q[:, 0].copy(), big[:16].reshape(4, 4), v[:, 0]):
+        for fn in ROW_FUNCS:
+            _must_not_panic(lambda fn=fn, out=out: fn(q, out=out))
+        _must_not_panic(lambda out=out: dirinv.multiply(q, q, out=out))
+    _must_not_panic(lambda: dirinv.to_invariant(q[:, None], v, out=v))
+    _must_not_panic(lambda: dirinv.canonicalize_with_vectors(q, v, out=(q, v)))
+    # Partial overlap: out starts one row into the input.
+    buf = np.tile(np.array(IDENT), 5)
+    buf[4:] += np.arange(16) * 0.1
+    want = dirinv.canonicalize(buf[:16].reshape(4, 4).copy())
+    out = buf[4:].reshape(4, 4)
+    dirinv.canonicalize(buf[:16].reshape(4, 4), out=out)
+    assert np.array_equal(out, want)
+    both = np.zeros(4 * 4 + 4 * 2 * 3)
+    overlap = (both[:16].reshape(4, 4), both[:24].reshape(4, 2, 3))
+    with pytest.raises(ValueError, match=re.escape("`out[0]` and `out[1]` must not overlap")):
+        dirinv.canonicalize_with_vectors(q, v, out=overlap)
+
+
+def _core_buffers():
+    f64, f32 = np.ones(8), np.ones(8, np.float32)
+    strided = np.ones(16)[::2]  # its own memory: aliasing is test_compiled_layer_aliasing
+    yield from (f64, f32, np.ones(7), np.ones(0), strided, np.ones((2, 4)), np.ones(8, int))
+    yield from ([1.0] * 8, None, "x")
+
+
+def test_no_panic_in_the_compiled_layer():
+    """``dirinv._core`` is private but reachable: odd buffers and counts are errors too."""
+    ks = [0, 1, 2, 3, 2**40, 2**62, 2**64 - 1]
+    dirs = [[1.0, 0.0, 0.0], [0.0, 0.0, 0.0], [np.nan, 0.0, 0.0], [1.0, 0.0]]
+    bufs = list(_core_buffers())
+    for a, out in itertools.product(bufs, bufs):
+        if a is out:
+            continue  # see test_compiled_layer_aliasing_is_an_error
+        for fn in (_core.yaw_angle, _core.yaw_quat, _core.canonicalize, _core.clearance):
+            for d, up in itertools.product(dirs, ["y", "q"]):
+                _must_not_panic(lambda fn=fn, a=a, d=d, up=up, out=out: fn(a, d, up, True, out))
+        _must_not_panic(lambda a=a, out=out: _core.multiply(a, a, False, out))
+        _must_not_panic(lambda a=a, out=out: _core.multiply(a, np.ones(8), False, out))
+        for k in ks:
+            _must_not_panic(lambda a=a, k=k, out=out: _core.rotate(a, a, k, False, out))
+            _must_not_panic(
+                lambda a=a, k=k, out=out: _core.to_invariant(a, a, k, dirs[0], "z", False, out)
+            )
+            _must_not_panic(
+                lambda a=a, k=k, out=out: _core.canonicalize_with_vectors(
+                    a, a, k, dirs[0], "y", False, out, np.ones(8)
+                )
+            )
+    for n in (-1, 2**64):  # not representable as usize
+        _must_not_panic(lambda n=n: _core.set_num_threads(n), (OverflowError,))
+    _core.set_num_threads(0)
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="rust/python/src/yaw.rs extracts PyReadwriteArray1 / PyReadonlyArray1, which panic "
+    "(AlreadyBorrowed) when `out` aliases an input or is in use by a concurrent call; use "
+    "try_readwrite()/try_readonly() and map the BorrowError to a ValueError. The public API "
+    "copies aliased inputs (see test_out_may_be_an_input).",
+)
+def test_compiled_layer_aliasing_is_an_error():
+    buf = np.tile(np.array(IDENT), 3)
+    _must_not_panic(lambda: _core.canonicalize(buf, [1.0, 0.0, 0.0], "y", False, buf))
+
+
+def test_row_error_carries_its_fields():
+    q = np.tile(np.array(IDENT), (5, 1))
+    q[3] = 0.0
+    out = np.empty(5)
+    with pytest.raises(_core.RowError) as info:
+        _core.yaw_angle(q.reshape(-1), [1.0, 0.0, 0.0], "y", False, out)
+    msg, arg, row, kind = info.value.args
+    assert (msg, arg, row, kind) == ("quat[3] has zero norm", "quat", 3, "zero norm")
+    assert isinstance(info.value, ValueError)
