@@ -331,8 +331,9 @@ def clearance(
     --------
     >>> import numpy as np, dirinv
     >>> pitch = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]   # +X turned to +Y
-    >>> float(dirinv.clearance(pitch, "x")), round(float(dirinv.clearance(pitch, "z")), 6)
-    (0.0, 1.570796)
+    >>> c = dirinv.clearance(pitch, "x"), dirinv.clearance(pitch, "z")
+    >>> [round(float(a), 6) for a in c]   # X is (up to rounding) vertical, Z horizontal
+    [0.0, 1.570796]
     """
     return _rows_call(_core.clearance, quat, direction, up, scalar_first, 0, out)
 
