@@ -276,6 +276,22 @@ def test_bad_up(up):
             call(np.array([IDENT]), up=up)
 
 
+@pytest.mark.parametrize("flag", ["False", "true", None, 2, 0.0, [True]])
+def test_bad_scalar_first(flag):
+    """Strings and other values are refused: bool("False") would silently be True."""
+    msg = re.escape("`scalar_first` must be True or False, got " + repr(flag))
+    for call in QUAT_CALLS.values():
+        with pytest.raises(TypeError, match=msg):
+            call(np.array([IDENT]), scalar_first=flag)
+
+
+def test_numpy_and_integer_flags_are_fine():
+    q = np.array([[0.1, 0.7, -0.2, 0.6]])
+    want = dirinv.canonicalize(q, scalar_first=True)
+    for flag in (np.True_, 1, np.int64(1)):
+        assert np.array_equal(dirinv.canonicalize(q, scalar_first=flag), want)
+
+
 # ----------------------------------------------------------------------------- types
 
 

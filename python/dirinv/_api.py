@@ -23,7 +23,7 @@ from typing import Any, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._conventions import float_array, parse_direction, parse_up, result_dtype
+from ._conventions import float_array, parse_direction, parse_flag, parse_up, result_dtype
 
 __all__ = [
     "yaw_angle",
@@ -45,7 +45,7 @@ def _quat_input(quat: Any, up: Any, scalar_first: bool) -> Tuple[np.ndarray, str
     root = getattr(quat, "root_quat", None)
     if root is not None and hasattr(quat, "joint_names"):
         return float_array(root, "quat", 4), parse_up(getattr(quat, "up", up)), False
-    return float_array(quat, "quat", 4), parse_up(up), bool(scalar_first)
+    return float_array(quat, "quat", 4), parse_up(up), parse_flag(scalar_first)
 
 
 def _motion_of(x: Any) -> Any:
@@ -374,7 +374,7 @@ def multiply(
     aa = _apart(np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype), res)
     bb = _apart(np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype), res)
     with _Rows(a=(batch, qa.shape[:-1]), b=(batch, qb.shape[:-1])):
-        _core.multiply(aa.reshape(-1), bb.reshape(-1), bool(scalar_first), res.reshape(-1))
+        _core.multiply(aa.reshape(-1), bb.reshape(-1), parse_flag(scalar_first), res.reshape(-1))
     return res
 
 
@@ -410,7 +410,7 @@ def rotate(
     res = _check_out(out, full + (3,), dtype)
     qq, vv = _apart(qq, res), _apart(vv, res)
     with _Rows(quat=(_padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
-        _core.rotate(qq.reshape(-1), vv.reshape(-1), k, bool(scalar_first), res.reshape(-1))
+        _core.rotate(qq.reshape(-1), vv.reshape(-1), k, parse_flag(scalar_first), res.reshape(-1))
     return res
 
 

@@ -34,6 +34,18 @@ def parse_up(up: Any) -> str:
     raise ValueError(f'`up` must be "y" or "z", got {up!r}.')
 
 
+def parse_flag(value: Any, name: str = "scalar_first") -> bool:
+    """``True``/``False`` (NumPy booleans and 0/1 too); ``TypeError`` naming ``name`` otherwise.
+
+    Strict on purpose: ``bool("False")`` is ``True``, so a string must not slip through.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and value in (0, 1):
+        return bool(value)
+    raise TypeError(f"`{name}` must be True or False, got {value!r}.")
+
+
 def up_vector(up: str) -> np.ndarray:
     """The world vertical as a float64 unit 3-vector."""
     return np.array(AXES[parse_up(up)])
