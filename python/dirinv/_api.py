@@ -23,7 +23,7 @@ from typing import Any, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._conventions import float_array, parse_direction, parse_up, result_dtype
+from ._conventions import float_array, parse_direction, parse_flag, parse_up, result_dtype
 
 __all__ = [
     "yaw_angle",
@@ -45,7 +45,7 @@ def _quat_input(quat: Any, up: Any, scalar_first: bool) -> Tuple[np.ndarray, str
     root = getattr(quat, "root_quat", None)
     if root is not None and hasattr(quat, "joint_names"):
         return float_array(root, "quat", 4), parse_up(getattr(quat, "up", up)), False
-    return float_array(quat, "quat", 4), parse_up(up), bool(scalar_first)
+    return float_array(quat, "quat", 4), parse_up(up), parse_flag(scalar_first)
 
 
 def _motion_of(x: Any) -> Any:
@@ -76,6 +76,20 @@ def _check_out(out: Any, shape: Tuple[int, ...], dtype: np.dtype, name: str = "o
     if not out.flags.c_contiguous or not out.flags.writeable:
         raise ValueError(f"`{name}` must be a writeable C-contiguous array.")
     return out
+
+
+def _apart(arr: np.ndarray, *outs: np.ndarray) -> np.ndarray:
+    """``arr``, copied if it may share memory with an output (``out=`` an input, in place):
+    the core borrows inputs and outputs separately and must never see them overlap."""
+    if any(np.may_share_memory(arr, o) for o in outs):
+        return arr.copy()
+    return arr
+
+
+def _padded(prefix: Tuple[int, ...], full: Tuple[int, ...]) -> Tuple[int, ...]:
+    """The quaternions' materialised batch ``prefix`` with the trailing broadcast axes they
+    are constant over as 1s, so a flat row maps back to a full index into ``quat``."""
+    return tuple(prefix) + (1,) * (len(full) - len(prefix))
 
 
 def _index_text(flat: int, materialised: Tuple[int, ...], original: Tuple[int, ...]) -> str:
@@ -109,10 +123,8 @@ class _Rows:
                 text = f"{arg}{where} has zero norm"
             else:
                 text = f"{arg}{where} is not finite (NaN or infinity)"
-            raise ValueError(
-                f"{text}; every row of `{arg}` must be a finite, non-zero "
-                f"{'quaternion' if arg != 'vectors' else 'vector'}."
-            ) from None
+            what = "finite vector" if arg == "vectors" else "finite, non-zero quaternion"
+            raise ValueError(f"{text}; every row of `{arg}` must be a {what}.") from None
         return False
 
 
@@ -128,7 +140,7 @@ def _rows_call(fn, quat, direction, up, scalar_first, width, out):
     batch = q.shape[:-1]
     shape = batch + ((width,) if width else ())
     res = _check_out(out, shape, q.dtype)
-    qc = np.ascontiguousarray(q)
+    qc = _apart(np.ascontiguousarray(q), res)
     with _Rows(quat=(batch, batch)):
         fn(qc.reshape(-1), d, up, sf, res.reshape(-1))
     return _scalar_or_array(res, out)
@@ -319,8 +331,9 @@ def clearance(
     --------
     >>> import numpy as np, dirinv
     >>> pitch = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]   # +X turned to +Y
-    >>> float(dirinv.clearance(pitch, "x")), round(float(dirinv.clearance(pitch, "z")), 6)
-    (0.0, 1.570796)
+    >>> c = dirinv.clearance(pitch, "x"), dirinv.clearance(pitch, "z")
+    >>> [round(float(a), 6) for a in c]   # X is (up to rounding) vertical, Z horizontal
+    [0.0, 1.570796]
     """
     return _rows_call(_core.clearance, quat, direction, up, scalar_first, 0, out)
 
@@ -358,10 +371,10 @@ def multiply(
     except ValueError:
         raise ValueError(f"Shapes of `a` {qa.shape} and `b` {qb.shape} do not broadcast.") from None
     res = _check_out(out, batch + (4,), dtype)
-    aa = np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype)
-    bb = np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype)
+    aa = _apart(np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype), res)
+    bb = _apart(np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype), res)
     with _Rows(a=(batch, qa.shape[:-1]), b=(batch, qb.shape[:-1])):
-        _core.multiply(aa.reshape(-1), bb.reshape(-1), bool(scalar_first), res.reshape(-1))
+        _core.multiply(aa.reshape(-1), bb.reshape(-1), parse_flag(scalar_first), res.reshape(-1))
     return res
 
 
@@ -395,8 +408,9 @@ def rotate(
     dtype = result_dtype(q, v)
     qq, vv, k, full, prefix = _frames_inputs(q, v, dtype)
     res = _check_out(out, full + (3,), dtype)
-    with _Rows(quat=(prefix, q.shape[:-1]), vectors=(full, v.shape[:-1])):
-        _core.rotate(qq.reshape(-1), vv.reshape(-1), k, bool(scalar_first), res.reshape(-1))
+    qq, vv = _apart(qq, res), _apart(vv, res)
+    with _Rows(quat=(_padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
+        _core.rotate(qq.reshape(-1), vv.reshape(-1), k, parse_flag(scalar_first), res.reshape(-1))
     return res
 
 
@@ -443,7 +457,8 @@ def to_invariant(
     dtype = result_dtype(q, v)
     qq, vv, k, full, prefix = _frames_inputs(q, v, dtype)
     res = _check_out(out, full + (3,), dtype)
-    with _Rows(quat=(prefix, q.shape[:-1]), vectors=(full, v.shape[:-1])):
+    qq, vv = _apart(qq, res), _apart(vv, res)
+    with _Rows(quat=(_padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
         _core.to_invariant(qq.reshape(-1), vv.reshape(-1), k, d, up, sf, res.reshape(-1))
     return res
 
@@ -504,8 +519,10 @@ def canonicalize_with_vectors(
             raise TypeError("`out` must be a tuple (quat_out, vectors_out).")
         oq = _check_out(out[0], batch + (4,), dtype, "out[0]")
         ov = _check_out(out[1], v.shape, dtype, "out[1]")
-    qc = np.ascontiguousarray(q, dtype=dtype)
-    vc = np.ascontiguousarray(v, dtype=dtype)
+        if np.may_share_memory(oq, ov):
+            raise ValueError("`out[0]` and `out[1]` must not overlap.")
+    qc = _apart(np.ascontiguousarray(q, dtype=dtype), oq, ov)
+    vc = _apart(np.ascontiguousarray(v, dtype=dtype), oq, ov)
     with _Rows(quat=(batch, batch), vectors=(v.shape[:-1], v.shape[:-1])):
         _core.canonicalize_with_vectors(
             qc.reshape(-1), vc.reshape(-1), k, d, up, sf, oq.reshape(-1), ov.reshape(-1)

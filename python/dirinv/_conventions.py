@@ -34,6 +34,18 @@ def parse_up(up: Any) -> str:
     raise ValueError(f'`up` must be "y" or "z", got {up!r}.')
 
 
+def parse_flag(value: Any, name: str = "scalar_first") -> bool:
+    """``True``/``False`` (NumPy booleans and 0/1 too); ``TypeError`` naming ``name`` otherwise.
+
+    Strict on purpose: ``bool("False")`` is ``True``, so a string must not slip through.
+    """
+    if isinstance(value, (bool, np.bool_)):
+        return bool(value)
+    if isinstance(value, (int, np.integer)) and value in (0, 1):
+        return bool(value)
+    raise TypeError(f"`{name}` must be True or False, got {value!r}.")
+
+
 def up_vector(up: str) -> np.ndarray:
     """The world vertical as a float64 unit 3-vector."""
     return np.array(AXES[parse_up(up)])
@@ -70,9 +82,11 @@ def parse_direction(direction: Any, what: str = "direction") -> Vector3:
         raise ValueError(f"Expected `{what}` to be {_DIRECTION_HELP}, got shape {v.shape}.")
     if not np.all(np.isfinite(v)):
         raise ValueError(f"`{what}` must be finite, got {v.tolist()}.")
-    n = math.sqrt(float(v @ v))
-    if n == 0.0:
+    m = float(np.max(np.abs(v)))
+    if m == 0.0:
         raise ValueError(f"`{what}` must be a non-zero 3-vector, got {v.tolist()}.")
+    v = v / m  # largest magnitude first: tiny or huge vectors must not under/overflow
+    n = math.sqrt(float(v @ v))
     return (float(v[0] / n), float(v[1] / n), float(v[2] / n))
 
 
