@@ -433,16 +433,10 @@ def test_no_panic_in_the_compiled_layer():
     _core.set_num_threads(0)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="rust/python/src/yaw.rs extracts PyReadwriteArray1 / PyReadonlyArray1, which panic "
-    "(AlreadyBorrowed) when `out` aliases an input or is in use by a concurrent call; use "
-    "try_readwrite()/try_readonly() and map the BorrowError to a ValueError. The public API "
-    "copies aliased inputs (see test_out_may_be_an_input).",
-)
 def test_compiled_layer_aliasing_is_an_error():
     buf = np.tile(np.array(IDENT), 3)
-    _must_not_panic(lambda: _core.canonicalize(buf, [1.0, 0.0, 0.0], "y", False, buf))
+    with pytest.raises(ValueError, match="cannot use `out`: The given array is already borrowed"):
+        _core.canonicalize(buf, [1.0, 0.0, 0.0], "y", False, buf)
 
 
 def test_row_error_carries_its_fields():

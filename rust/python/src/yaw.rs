@@ -2,18 +2,46 @@
 
 use dirinv_core::yaw as core_yaw;
 use dirinv_core::{Conventions, Direction};
-use numpy::{PyReadonlyArray1, PyReadwriteArray1};
+use numpy::{Element, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadwriteArray1};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use crate::{dtype_error, in_pool, parse_up, CoreError};
 
+/// Borrows `a` (a 1-D array of `T`) for reading. rust-numpy's `extract` panics when the
+/// array is already borrowed for writing (`out` aliasing an input, or a concurrent call
+/// writing into it with the GIL released); this is a `ValueError` instead.
+fn read<'py, T: Element>(a: &Bound<'py, PyAny>, name: &str) -> PyResult<PyReadonlyArray1<'py, T>> {
+    a.cast::<PyArray1<T>>()
+        .map_err(|_| dtype_error(name))?
+        .try_readonly()
+        .map_err(|e| borrow_error(name, e))
+}
+
+/// Borrows `a` for writing; an error (not a panic) if it is read-only or in use.
+fn write<'py, T: Element>(
+    a: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<PyReadwriteArray1<'py, T>> {
+    a.cast::<PyArray1<T>>()
+        .map_err(|_| dtype_error(name))?
+        .try_readwrite()
+        .map_err(|e| borrow_error(name, e))
+}
+
+fn borrow_error(name: &str, e: numpy::BorrowError) -> PyErr {
+    PyValueError::new_err(format!(
+        "cannot use `{name}`: {e} (is `out` an input, or in use by another thread's call?)"
+    ))
+}
+
 /// Runs `$body` with `$T` bound to the float type of the array `$probe` (f64 or f32).
 macro_rules! with_float {
     ($probe:expr, $name:literal, $T:ident => $body:block) => {{
-        if $probe.extract::<PyReadonlyArray1<f64>>().is_ok() {
+        if $probe.cast::<PyArray1<f64>>().is_ok() {
             type $T = f64;
             $body
-        } else if $probe.extract::<PyReadonlyArray1<f32>>().is_ok() {
+        } else if $probe.cast::<PyArray1<f32>>().is_ok() {
             type $T = f32;
             $body
         } else {
@@ -49,8 +77,8 @@ macro_rules! rows_binding {
             let conv = conventions(up, scalar_first)?;
             let dir = self::direction(direction, conv)?;
             with_float!(quat, "quat", T => {
-                let q: PyReadonlyArray1<T> = quat.extract()?;
-                let mut o: PyReadwriteArray1<T> = out.extract().map_err(|_| dtype_error("out"))?;
+                let q: PyReadonlyArray1<T> = read(quat, "quat")?;
+                let mut o: PyReadwriteArray1<T> = write(out, "out")?;
                 let (qs, os) = (q.as_slice()?, o.as_slice_mut()?);
                 py.detach(|| in_pool(|| core_yaw::$name(qs, &dir, conv, os)))
                     .map_err(CoreError)?;
@@ -75,9 +103,9 @@ fn multiply(
     out: &Bound<'_, PyAny>,
 ) -> PyResult<()> {
     with_float!(a, "a", T => {
-        let a: PyReadonlyArray1<T> = a.extract()?;
-        let b: PyReadonlyArray1<T> = b.extract().map_err(|_| dtype_error("b"))?;
-        let mut o: PyReadwriteArray1<T> = out.extract().map_err(|_| dtype_error("out"))?;
+        let a: PyReadonlyArray1<T> = read(a, "a")?;
+        let b: PyReadonlyArray1<T> = read(b, "b")?;
+        let mut o: PyReadwriteArray1<T> = write(out, "out")?;
         let (as_, bs, os) = (a.as_slice()?, b.as_slice()?, o.as_slice_mut()?);
         py.detach(|| in_pool(|| core_yaw::multiply(as_, bs, scalar_first, os)))
             .map_err(CoreError)?;
@@ -96,9 +124,9 @@ fn rotate(
     out: &Bound<'_, PyAny>,
 ) -> PyResult<()> {
     with_float!(quat, "quat", T => {
-        let q: PyReadonlyArray1<T> = quat.extract()?;
-        let v: PyReadonlyArray1<T> = vectors.extract().map_err(|_| dtype_error("vectors"))?;
-        let mut o: PyReadwriteArray1<T> = out.extract().map_err(|_| dtype_error("out"))?;
+        let q: PyReadonlyArray1<T> = read(quat, "quat")?;
+        let v: PyReadonlyArray1<T> = read(vectors, "vectors")?;
+        let mut o: PyReadwriteArray1<T> = write(out, "out")?;
         let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
         py.detach(|| in_pool(|| core_yaw::rotate(qs, vs, k, scalar_first, os)))
             .map_err(CoreError)?;
@@ -122,9 +150,9 @@ fn to_invariant(
     let conv = conventions(up, scalar_first)?;
     let dir = self::direction(direction, conv)?;
     with_float!(quat, "quat", T => {
-        let q: PyReadonlyArray1<T> = quat.extract()?;
-        let v: PyReadonlyArray1<T> = vectors.extract().map_err(|_| dtype_error("vectors"))?;
-        let mut o: PyReadwriteArray1<T> = out.extract().map_err(|_| dtype_error("out"))?;
+        let q: PyReadonlyArray1<T> = read(quat, "quat")?;
+        let v: PyReadonlyArray1<T> = read(vectors, "vectors")?;
+        let mut o: PyReadwriteArray1<T> = write(out, "out")?;
         let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
         py.detach(|| in_pool(|| core_yaw::to_invariant(qs, vs, k, &dir, conv, os)))
             .map_err(CoreError)?;
@@ -149,11 +177,10 @@ fn canonicalize_with_vectors(
     let conv = conventions(up, scalar_first)?;
     let dir = self::direction(direction, conv)?;
     with_float!(quat, "quat", T => {
-        let q: PyReadonlyArray1<T> = quat.extract()?;
-        let v: PyReadonlyArray1<T> = vectors.extract().map_err(|_| dtype_error("vectors"))?;
-        let mut oq: PyReadwriteArray1<T> = out_quat.extract().map_err(|_| dtype_error("out"))?;
-        let mut ov: PyReadwriteArray1<T> =
-            out_vectors.extract().map_err(|_| dtype_error("out"))?;
+        let q: PyReadonlyArray1<T> = read(quat, "quat")?;
+        let v: PyReadonlyArray1<T> = read(vectors, "vectors")?;
+        let mut oq: PyReadwriteArray1<T> = write(out_quat, "out")?;
+        let mut ov: PyReadwriteArray1<T> = write(out_vectors, "out")?;
         let (qs, vs) = (q.as_slice()?, v.as_slice()?);
         let (oqs, ovs) = (oq.as_slice_mut()?, ov.as_slice_mut()?);
         py.detach(|| {
