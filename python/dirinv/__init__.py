@@ -22,6 +22,7 @@ from ._api import (
     yaw_quat,
 )
 from ._core import get_num_threads, set_num_threads
+from .io import MotionFileError, read_bvh, read_deepmimic, read_motion
 from .motion import Motion
 from .samples import sample_path, samples
 
@@ -33,7 +34,11 @@ __all__ = [
     "clearance",
     "get_num_threads",
     "Motion",
+    "MotionFileError",
     "multiply",
+    "read_bvh",
+    "read_deepmimic",
+    "read_motion",
     "rotate",
     "sample_path",
     "samples",

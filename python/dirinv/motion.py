@@ -5,6 +5,8 @@ Conventions: quaternions are (x, y, z, w) (scipy, glam); ``up`` is the world ver
 global position ``pos[parent[j]] + global[parent[j]](offsets[j])``; the root (joint 0, the
 only one with parent -1) is placed at ``root_pos`` with rotation ``root_quat``, which equals
 ``local_quat[:, 0]``. Parents precede their children (``parents[j] < j``).
+A joint's translation in its parent's frame is ``offsets[j]``, or ``local_pos[:, j]`` per
+frame when the motion animates translations of non-root joints (BVH position channels).
 """
 
 from __future__ import annotations
@@ -45,11 +47,16 @@ class Motion:
         root's world rotation.
     facing, lateral : tuple of 3 floats
         Root-frame axes: where the character faces (used by DIF and by the "auto" policy)
-        and its side axis. DeepMimic: +X and +Z.
+        and its side axis, pointing to the character's right. DeepMimic: +X and +Z. For
+        BVH rigs :func:`dirinv.read_bvh` infers them from the rest pose.
     name : str
         Clip name (file stem by default).
     source : str
         Where it was read from ("" if built in memory).
+    local_pos : ndarray, shape (T, J, 3), optional
+        Per-frame translation of every joint in its parent's frame, replacing ``offsets``
+        in forward kinematics; only for motions that animate joint translations (BVH
+        position channels on joints other than the root). ``None`` otherwise.
 
     Examples
     --------
@@ -72,6 +79,7 @@ class Motion:
     lateral: Tuple[float, float, float] = (0.0, 0.0, 1.0)
     name: str = ""
     source: str = ""
+    local_pos: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
         self.joint_names = [str(n) for n in self.joint_names]
@@ -105,6 +113,12 @@ class Motion:
             raise ValueError(
                 f"Expected `root_pos` to have shape ({T}, 3), got {self.root_pos.shape}."
             )
+        if self.local_pos is not None:
+            self.local_pos = np.asarray(self.local_pos)
+            if self.local_pos.shape != (T, J, 3):
+                raise ValueError(
+                    f"Expected `local_pos` to have shape ({T}, {J}, 3), got {self.local_pos.shape}."
+                )
         self.facing = parse_direction(self.facing, "facing")
         self.lateral = parse_direction(self.lateral, "lateral")
 
@@ -154,7 +168,21 @@ class Motion:
         pos[:, 0] = self.root_pos
         for j in range(1, J):
             p = self.parents[j]
-            pos[:, j] = pos[:, p] + rotate(gq[:, p], self.offsets[j])
+            off = self.offsets[j] if self.local_pos is None else self.local_pos[:, j]
+            pos[:, j] = pos[:, p] + rotate(gq[:, p], off)
+        return pos
+
+    def rest_positions(self) -> np.ndarray:
+        """Joint positions in the rest pose, (J, 3): every rotation the identity, the root at
+        the origin, each joint at its parent's position plus ``offsets[j]``.
+
+        For a BVH rig this is the pose the OFFSETs describe (often a T-pose), in the root's
+        frame, where :func:`dirinv.read_bvh` infers ``facing`` and ``lateral``.
+        """
+        J = self.num_joints
+        pos = np.zeros((J, 3))
+        for j in range(1, J):
+            pos[j] = pos[self.parents[j]] + self.offsets[j]
         return pos
 
     # ------------------------------------------------------------------ slicing
@@ -167,7 +195,8 @@ class Motion:
         rp = self.root_pos[frames]
         if lq.ndim != 3:
             raise IndexError("Index a Motion with a slice or an index array, not a single frame.")
-        return dataclasses.replace(self, local_quat=lq, root_pos=rp)
+        lp = None if self.local_pos is None else self.local_pos[frames]
+        return dataclasses.replace(self, local_quat=lq, root_pos=rp, local_pos=lp)
 
     def __repr__(self) -> str:
         return (
@@ -178,7 +207,7 @@ class Motion:
     # ------------------------------------------------------------------ npz
     def to_dict(self) -> Dict[str, Any]:
         """Arrays and metadata as a flat dict of NumPy values (what :meth:`save` writes)."""
-        return {
+        d = {
             "format": np.array(_FORMAT),
             "joint_names": np.array(self.joint_names),
             "parents": self.parents,
@@ -192,6 +221,9 @@ class Motion:
             "name": np.array(self.name),
             "source": np.array(self.source),
         }
+        if self.local_pos is not None:
+            d["local_pos"] = self.local_pos
+        return d
 
     def save(self, path: PathLike) -> Path:
         """Write to ``path`` (``.npz``) atomically: a temporary file renamed into place."""
@@ -205,7 +237,7 @@ class Motion:
         with np.load(path, allow_pickle=False) as z:
             if "format" not in z or str(z["format"]) != _FORMAT:
                 raise ValueError(f"{path}: not a dirinv Motion file (no format {_FORMAT!r}).")
-            return cls(
+            m = cls(
                 joint_names=[str(s) for s in z["joint_names"]],
                 parents=z["parents"],
                 offsets=z["offsets"],
@@ -217,4 +249,9 @@ class Motion:
                 lateral=tuple(z["lateral"].tolist()),
                 name=str(z["name"]),
                 source=str(z["source"]),
+                local_pos=z["local_pos"] if "local_pos" in z else None,
             )
+            # Exactly as saved (the constructor's renormalisation may move the last bit).
+            m.facing = tuple(float(c) for c in z["facing"])
+            m.lateral = tuple(float(c) for c in z["lateral"])
+            return m

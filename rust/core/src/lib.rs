@@ -5,6 +5,7 @@
 //! (Pacific Graphics 2019), on flat row-major buffers of `f32` or `f64`. No Python here:
 //! the `dirinv-python` crate converts arrays and maps [`Error`] to exceptions.
 
+pub mod bvh;
 pub mod error;
 mod par;
 pub mod real;
