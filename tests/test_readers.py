@@ -156,6 +156,115 @@ Frame Time: 0.1
 
 # ============================================================================ the reader
 
+ORDERS = ["XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX"]
+
+
+def _random_bvh(rng, n_joints, n_frames, orders):
+    """A random hierarchy (text) with the given rotation order per joint, and its angles."""
+    parents = [-1] + [int(rng.integers(0, j)) for j in range(1, n_joints)]
+    offsets = rng.normal(0, 10, (n_joints, 3)).round(4)
+    children = {j: [c for c in range(n_joints) if parents[c] == j] for j in range(n_joints)}
+    out = ["HIERARCHY"]
+
+    def emit(j, depth):
+        pad = "  " * depth
+        kw = "ROOT" if j == 0 else "JOINT"
+        chans = " ".join(f"{a}rotation" for a in orders[j])
+        if j == 0:
+            chans = "CHANNELS 6 Xposition Yposition Zposition " + chans
+        else:
+            chans = "CHANNELS 3 " + chans
+        out.extend(
+            [f"{pad}{kw} j{j}", f"{pad}{{", f"{pad}  OFFSET {' '.join(map(str, offsets[j]))}"]
+        )
+        out.append(f"{pad}  {chans}")
+        for c in children[j]:
+            emit(c, depth + 1)
+        if not children[j]:
+            out.extend([f"{pad}  End Site", f"{pad}  {{", f"{pad}    OFFSET 0 1 0", f"{pad}  }}"])
+        out.append(f"{pad}}}")
+
+    emit(0, 0)
+    order = []  # file order of the joints (depth first)
+
+    def walk(j):
+        order.append(j)
+        for c in children[j]:
+            walk(c)
+
+    walk(0)
+    angles = rng.uniform(-180, 180, (n_frames, n_joints, 3)).round(5)
+    root = rng.normal(0, 50, (n_frames, 3)).round(5)
+    out += ["MOTION", f"Frames: {n_frames}", "Frame Time: 0.04"]
+    for t in range(n_frames):
+        vals = list(root[t]) + [v for j in order for v in angles[t, j]]
+        out.append(" ".join(repr(float(v)) for v in vals))
+    return "\n".join(out) + "\n", order, angles, root
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_random_hierarchies_and_orders_match_scipy_and_pybvh(seed, tmp_path):
+    """Any hierarchy, any rotation order per joint: intrinsic, in the order listed."""
+    from scipy.spatial.transform import Rotation
+
+    rng = np.random.default_rng(seed)
+    J = int(rng.integers(1, 12))
+    orders = [ORDERS[int(k)] for k in rng.integers(0, 6, J)]
+    text, order, angles, root = _random_bvh(rng, J, 5, orders)
+    p = tmp_path / f"random{seed}.bvh"
+    p.write_text(text)
+    m = read_bvh(p, facing="x", lateral="z")
+    np.testing.assert_array_equal(m.root_pos, root)
+    idx = {n: k for k, n in enumerate(m.joint_names)}
+    for j in order:
+        want = Rotation.from_euler(orders[j], angles[:, j], degrees=True).as_quat()
+        assert quat_close(m.local_quat[:, idx[f"j{j}"]], want) < 1e-13, orders[j]
+    pybvh = pytest.importorskip("pybvh")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = pybvh.read_bvh_file(p, world_up="+y")
+    np.testing.assert_allclose(m.global_positions(), ref.node_positions(), atol=1e-9)
+
+
+def test_results_do_not_depend_on_the_thread_count():
+    from dirinv import _core
+
+    if not BVH_FILES:
+        pytest.skip("../shared/data/bvh is absent")
+    data = _big_bvh()
+    many = _core.parse_bvh(data)
+    dirinv.set_num_threads(1)
+    try:
+        one = _core.parse_bvh(data)
+    finally:
+        dirinv.set_num_threads(0)
+    for key in ("local_quat", "root_pos", "offsets"):
+        assert np.array_equal(one[key], many[key])
+    # And the first bad line is reported whatever the threads.
+    lines = data.split(b"\n")
+    k1, k2 = len(lines) - 100, len(lines) // 2
+    for k in (k1, k2):
+        lines[k] = lines[k] + b" 1"
+    bad = b"\n".join(lines)
+    for n in (1, 0):
+        dirinv.set_num_threads(n)
+        with pytest.raises(_core.BvhParseError) as e:
+            _core.parse_bvh(bad)
+        assert e.value.args[1] == k2 + 1
+    dirinv.set_num_threads(0)
+
+
+def test_zero_frames(tmp_path):
+    p = tmp_path / "empty.bvh"
+    p.write_text(
+        "HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 6 Xposition Yposition Zposition "
+        "Zrotation Xrotation Yrotation\n}\nMOTION\nFrames: 0\nFrame Time: 0.1\n"
+    )
+    with pytest.warns(UserWarning):
+        m = read_bvh(p)
+    assert m.num_frames == 0 and m.local_quat.shape == (0, 1, 4) and m.root_pos.shape == (0, 3)
+    assert m.global_positions().shape == (0, 1, 3)
+
 
 @bvh_files
 def test_bvh_structure(path, motions):
@@ -166,7 +275,8 @@ def test_bvh_structure(path, motions):
     ends = [j for j, n in enumerate(m.joint_names) if n.endswith("_end")]
     assert ends and not any(m.children(j) for j in ends)
     assert np.all(m.local_quat[:, ends] == [0.0, 0.0, 0.0, 1.0])
-    assert m.frame_time == pytest.approx(1 / 120, rel=1e-3)
+    declared = re.search(rb"Frame Time:\s*([0-9.eE+-]+)", path.read_bytes()).group(1)
+    assert m.frame_time == float(declared)
     assert m.name == path.stem and m.source == str(path)
     assert m.local_pos is None
 
@@ -280,6 +390,18 @@ def test_facing_inference_on_synthetic_rigs():
         [[0, 0, 0], [-9, 0, 0], [9, 0, 0], [0, 50, 0]],
     )
     assert infer_facing(m) == ((0.0, 0.0, -1.0), (1.0, 0.0, 0.0))
+    # A Z-up rig (up="z"): left hip at +Y, head up +Z: it faces +X.
+    J = 4
+    m = Motion(
+        ["Pelvis", "LeftHip", "RightHip", "Head"],
+        [-1, 0, 0, 0],
+        [[0, 0, 0], [0, 9, 0], [0, -9, 0], [0, 0, 60]],
+        0.01,
+        "z",
+        np.zeros((1, 3)),
+        np.tile([0.0, 0, 0, 1], (1, J, 1)),
+    )
+    assert infer_facing(m) == ((1.0, 0.0, 0.0), (0.0, -1.0, 0.0))
     # No left/right names: nothing is inferred, read_bvh would warn and assume CMU axes.
     m = rig(["a", "b", "c"], [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
     assert infer_facing(m) == (None, None)
@@ -459,6 +581,11 @@ def test_deepmimic_walk_standing_heights(walk):
     assert np.all(local[:, 2] > 0.05)
 
 
+def test_rest_pose_inference_agrees_with_deepmimic_axes(walk):
+    # The BVH rule applied to DeepMimic's humanoid finds DeepMimic's own convention.
+    assert infer_facing(walk) == ((1.0, 0.0, 0.0), (0.0, 0.0, 1.0))
+
+
 def test_deepmimic_values_follow_the_file(walk):
     import json
 
@@ -544,6 +671,13 @@ def test_read_motion_dispatch(tmp_path, walk):
     assert read_motion(dirinv.sample_path("walk")).num_frames == walk.num_frames
     npz = walk.save(tmp_path / "walk.npz")
     assert read_motion(npz).num_frames == walk.num_frames
+    turned = read_motion(npz, facing="-z")
+    assert turned.facing == (0.0, 0.0, -1.0) and turned.lateral == pytest.approx((1.0, 0.0, 0.0))
+    assert read_motion(dirinv.sample_path("walk"), lateral="-x").facing == pytest.approx((0, 0, 1))
+    broken = tmp_path / "broken.npz"
+    broken.write_bytes(b"PK not really")
+    with pytest.raises(MotionFileError, match="broken.npz"):
+        read_motion(broken)
     bad = tmp_path / "x.dat"
     bad.write_text("garbage")
     with pytest.raises(MotionFileError, match="unknown motion format"):

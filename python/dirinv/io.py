@@ -36,6 +36,7 @@ import json
 import math
 import re
 import warnings
+import zipfile
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
@@ -630,13 +631,32 @@ def _default_character() -> Path:
 # ============================================================================ dispatch
 
 
-def read_motion(path: PathLike, **kwargs: Any) -> Motion:
+def read_motion(
+    path: PathLike,
+    *,
+    up: str = "y",
+    facing: Any = None,
+    lateral: Any = None,
+    character: Optional[PathLike] = None,
+    end_sites: bool = True,
+) -> Motion:
     """Read any supported motion file: BVH, DeepMimic JSON, or a dirinv ``.npz``.
 
     The format comes from the extension (``.bvh``, ``.npz``) or, for others (DeepMimic
-    uses ``.txt``), from the first non-blank characters (``HIERARCHY`` or ``{``). Keyword
-    arguments go to the reader (:func:`read_bvh`'s ``up``, ``facing``, ``lateral``;
-    :func:`read_deepmimic`'s ``character``).
+    uses ``.txt``), from the first non-blank characters (``HIERARCHY`` or ``{``).
+
+    Parameters
+    ----------
+    path : str or Path
+    up : {"y", "z"}, default "y"
+        World vertical of BVH files (DeepMimic is always Y-up; ``.npz`` files carry theirs).
+    facing, lateral : str or array_like of 3 floats, optional
+        Override the root-frame axes of any format (see :func:`read_bvh`); when only one is
+        given the other is inferred from the rest pose and made perpendicular.
+    character : str or Path, optional
+        DeepMimic character file (see :func:`read_deepmimic`).
+    end_sites : bool, default True
+        BVH: keep End Sites as joints (see :func:`read_bvh`).
 
     Raises
     ------
@@ -651,20 +671,36 @@ def read_motion(path: PathLike, **kwargs: Any) -> Motion:
     """
     p = Path(path)
     suffix = p.suffix.lower()
-    if suffix == ".bvh":
-        return read_bvh(p, **kwargs)
-    if suffix == ".npz":
+    kind = {".bvh": "bvh", ".npz": "npz"}.get(suffix)
+    if kind is None:
+        with open(p, "rb") as fh:
+            head = fh.read(4096).lstrip(b"\xef\xbb\xbf").lstrip()
+        if head[:9].upper() == b"HIERARCHY":
+            kind = "bvh"
+        elif head[:1] == b"{":
+            kind = "deepmimic"
+        elif head[:2] == b"PK":
+            kind = "npz"
+        else:
+            raise MotionFileError(
+                str(path),
+                0,
+                "unknown motion format (expected BVH, DeepMimic JSON or a dirinv .npz)",
+            )
+    if kind == "bvh":
+        return read_bvh(p, up=up, facing=facing, lateral=lateral, end_sites=end_sites)
+    if kind == "npz":
         try:
-            return Motion.load(p)
-        except ValueError as e:
-            raise MotionFileError(str(path), 0, str(e).split(": ", 1)[-1]) from None
-    with open(p, "rb") as fh:
-        head = fh.read(4096)
-    head = head.lstrip(b"\xef\xbb\xbf").lstrip()
-    if head[:9].upper() == b"HIERARCHY":
-        return read_bvh(p, **kwargs)
-    if head[:1] == b"{":
-        return read_deepmimic(p, **kwargs)
-    raise MotionFileError(
-        str(path), 0, "unknown motion format (expected BVH, DeepMimic JSON or a dirinv .npz)"
-    )
+            m = Motion.load(p)
+        except (ValueError, OSError, KeyError, zipfile.BadZipFile) as e:
+            if isinstance(e, FileNotFoundError):
+                raise
+            reason = str(e)
+            if reason.startswith(f"{path}: "):
+                reason = reason[len(f"{path}: ") :]
+            raise MotionFileError(str(path), 0, f"not a readable dirinv .npz: {reason}") from None
+    else:
+        m = read_deepmimic(p, character=character)
+    if facing is not None or lateral is not None:
+        m.facing, m.lateral = _resolve_facing(m, facing, lateral)
+    return m

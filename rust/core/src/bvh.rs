@@ -920,8 +920,21 @@ pub fn parse(data: &[u8]) -> Result<Bvh, ParseError> {
         ));
     }
 
+    // Without channels no line has to exist per frame: bound what `Frames:` may ask for.
+    const MAX_VALUES: usize = 1 << 34;
+    let quat_len = t_count
+        .checked_mul(j_count)
+        .and_then(|n| n.checked_mul(4))
+        .filter(|&n| n <= MAX_VALUES)
+        .ok_or_else(|| {
+            ParseError::new(
+                h.frames_line,
+                format!("{t_count} frames of {j_count} joints is too large to hold in memory"),
+            )
+        })?;
+
     // Parse and convert, in parallel over blocks of frames.
-    let mut local_quat = vec![0.0f64; t_count * j_count * 4];
+    let mut local_quat = vec![0.0f64; quat_len];
     let mut root_pos = vec![0.0f64; t_count * 3];
     let mut local_pos = if with_local_pos {
         vec![0.0f64; t_count * j_count * 3]
@@ -1173,6 +1186,18 @@ mod tests {
         assert_eq!(err("hello").line, 1);
         let e = err(&SMALL.replace("1 2 3 90", "1 2 nan 90"));
         assert_eq!(e.line, 19);
+    }
+
+    #[test]
+    fn absurd_frame_counts_are_errors() {
+        let s = "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\nMOTION\nFrames: 99999999999999999\nFrame Time: 0.1\n";
+        let e = err(s);
+        assert_eq!(e.line, 8);
+        assert!(e.message.contains("too large"), "{}", e.message);
+        let e = err("HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\nMOTION\nFrames: -3\nFrame Time: 0.1\n");
+        assert_eq!(e.line, 8);
+        let ok = parse(s.replace("99999999999999999", "3").as_bytes()).unwrap();
+        assert_eq!(ok.local_quat, [0.0, 0.0, 0.0, 1.0].repeat(3));
     }
 
     #[test]
