@@ -608,7 +608,15 @@ def test_every_deepmimic_clip_reads():
     )
     if not clips:
         pytest.skip("../shared/data/deepmimic is absent")
+    import json
+
+    from dirinv import _core
+
     for p in clips:
+        raw = p.read_bytes()
+        # The Rust fast path reads exactly the numbers Python's json module reads.
+        fast = _core.deepmimic_frames(raw)
+        assert np.array_equal(fast, np.array(json.loads(raw)["Frames"], dtype=np.float64))
         m = read_motion(p)
         assert m.num_joints == 15 and m.num_frames > 10
         np.testing.assert_allclose(np.linalg.norm(m.local_quat, axis=-1), 1.0, atol=1e-12)

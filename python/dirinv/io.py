@@ -484,6 +484,41 @@ def _json_row_line(text: str, row: int) -> int:
     return text.count("\n", 0, i) + 1
 
 
+def _frames_via_json(path_s: str, raw: bytes, width: int, char_name: str) -> np.ndarray:
+    """The frames table by a full JSON parse, with an error naming the line of any bad row."""
+    text = raw.decode("utf-8", "replace")
+    try:
+        doc = json.loads(text)
+    except json.JSONDecodeError as e:
+        raise MotionFileError(path_s, e.lineno, f"not valid JSON: {e.msg}") from None
+    if not isinstance(doc, dict) or "Frames" not in doc:
+        if isinstance(doc, dict) and "Skeleton" in doc:
+            raise MotionFileError(
+                path_s, 0, "a DeepMimic character file, not a motion (pass it as character=)"
+            )
+        raise MotionFileError(path_s, 0, 'not a DeepMimic motion file (no "Frames")')
+    frames = doc["Frames"]
+    if not isinstance(frames, list) or not frames:
+        raise MotionFileError(
+            path_s, _json_row_line(text, 0), '"Frames" must be a non-empty list of rows'
+        )
+    for k, row in enumerate(frames):
+        ok = isinstance(row, list) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in row
+        )
+        if not ok:
+            raise MotionFileError(
+                path_s, _json_row_line(text, k), f"frame {k} is not a list of numbers"
+            )
+        if len(row) != width:
+            raise MotionFileError(
+                path_s,
+                _json_row_line(text, k),
+                f"frame {k}: expected {width} numbers for character {char_name}, got {len(row)}",
+            )
+    return np.array(frames, dtype=np.float64)
+
+
 def read_deepmimic(
     path: PathLike, character: Optional[PathLike] = None, *, name: Optional[str] = None
 ) -> Motion:
@@ -534,49 +569,20 @@ def read_deepmimic(
     char_path = Path(character) if character is not None else _default_character()
     cp = str(char_path)
     names, parents, offsets, types, attach = _character_cached(cp, char_path.stat().st_mtime)
-    text = Path(path).read_text(encoding="utf-8")
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise MotionFileError(path_s, e.lineno, f"not valid JSON: {e.msg}") from None
-    if not isinstance(doc, dict) or "Frames" not in doc:
-        if isinstance(doc, dict) and "Skeleton" in doc:
-            raise MotionFileError(
-                path_s, 0, "a DeepMimic character file, not a motion (pass it as character=)"
-            )
-        raise MotionFileError(path_s, 0, 'not a DeepMimic motion file (no "Frames")')
-    frames = doc["Frames"]
+    raw = Path(path).read_bytes()
     width = 1 + sum(_DOFS[t] for t in types)
-    if not isinstance(frames, list):
-        raise MotionFileError(path_s, _json_row_line(text, 0), '"Frames" must be a list of rows')
-    arr = None
-    try:
-        arr = np.array(frames, dtype=np.float64)
-    except (ValueError, TypeError):
-        arr = None
-    if arr is None or arr.ndim != 2 or arr.shape[1] != width:
-        for k, row in enumerate(frames):
-            ok = isinstance(row, list) and all(
-                isinstance(v, (int, float)) and not isinstance(v, bool) for v in row
-            )
-            if not ok:
-                raise MotionFileError(
-                    path_s, _json_row_line(text, k), f"frame {k} is not a list of numbers"
-                )
-            if len(row) != width:
-                raise MotionFileError(
-                    path_s,
-                    _json_row_line(text, k),
-                    f"frame {k}: expected {width} numbers for character "
-                    f"{char_path.name}, got {len(row)}",
-                )
-        if arr is None or arr.ndim != 2:  # pragma: no cover - the loop above raises
-            raise MotionFileError(path_s, 0, '"Frames" is not a table of numbers')
+    arr = _core.deepmimic_frames(raw)  # one pass in Rust; None: take the JSON route
+    if arr is None or arr.ndim != 2 or arr.shape[1] != width or arr.shape[0] == 0:
+        arr = _frames_via_json(path_s, raw, width, char_path.name)
+
+    def line_of(k: int) -> int:
+        return _json_row_line(raw.decode("utf-8", "replace"), k)
+
     T = arr.shape[0]
     bad = ~np.isfinite(arr).all(axis=1)
     if bad.any():
         k = int(np.argmax(bad))
-        raise MotionFileError(path_s, _json_row_line(text, k), f"frame {k} has NaN or infinity")
+        raise MotionFileError(path_s, line_of(k), f"frame {k} has NaN or infinity")
     J = len(names)
     local = np.zeros((T, J, 4))
     local[..., 3] = 1.0
@@ -590,7 +596,7 @@ def read_deepmimic(
                 k = int(np.argmax(n < 1e-12))
                 raise MotionFileError(
                     path_s,
-                    _json_row_line(text, k),
+                    line_of(k),
                     f"frame {k}: the quaternion of joint {names[j]!r} "
                     f"(numbers {col + 1}-{col + 4}) has zero norm",
                 )
@@ -607,7 +613,7 @@ def read_deepmimic(
     durations = arr[:, 0]
     positive = durations[durations > 0]
     if positive.size == 0:
-        raise MotionFileError(path_s, _json_row_line(text, 0), "no frame has a positive duration")
+        raise MotionFileError(path_s, line_of(0), "no frame has a positive duration")
     frame_time = float(np.median(positive))
     return Motion(
         joint_names=list(names),

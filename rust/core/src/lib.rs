@@ -6,7 +6,9 @@
 //! the `dirinv-python` crate converts arrays and maps [`Error`] to exceptions.
 
 pub mod bvh;
+pub mod deepmimic;
 pub mod error;
+mod number;
 mod par;
 pub mod real;
 pub mod yaw;

@@ -12,6 +12,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
 mod bvh;
+mod deepmimic;
 mod yaw;
 
 create_exception!(
@@ -109,5 +110,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
     yaw::register(m)?;
     bvh::register(m)?;
+    deepmimic::register(m)?;
     Ok(())
 }
