@@ -10,6 +10,9 @@ Each reader turns the file into per-frame joint data:
 - ``pybvh.read_bvh_file``: Python for the hierarchy, ``numpy.loadtxt`` (C) for the frames,
   Euler angles only (no quaternions): less work, reported for reference.
 
+Also, without ``--quick``: DeepMimic JSON (``dirinv.read_deepmimic``, frames read in Rust, with
+forward-kinematics setup) against ``json.loads`` + ``np.array`` of the frames alone.
+
 Throughput is the file's size in MB (1e6 bytes) over the best time of a few repeats
 (bvhio: a single run per file, it is slow). Run: ``python benches/bench_bvh.py [--quick]``
 (build with ``maturin develop --release`` first).
@@ -116,7 +119,39 @@ def run(quick: bool) -> List[Dict]:
             ):
                 if ref in totals:
                     t[key] = t["mb_per_s"] / totals[ref]["mb_per_s"]
-    return rows + list(totals.values())
+    out = rows + list(totals.values())
+    if not quick:
+        out += _deepmimic_rows(repeats)
+    return out
+
+
+def _deepmimic_rows(repeats: int) -> List[Dict]:
+    """DeepMimic JSON (the longest shared clip): dirinv.read_deepmimic vs json + NumPy."""
+    import json
+
+    import dirinv
+    import numpy as np
+
+    path = DATA.parent / "deepmimic" / "humanoid3d_long_walk1.txt"
+    if not path.is_file():
+        return []
+    mb = path.stat().st_size / 1e6
+
+    def by_json() -> object:
+        return np.array(json.loads(path.read_bytes())["Frames"], dtype=np.float64)
+
+    rows = []
+    for name, fn in (
+        ("dirinv.read_deepmimic", lambda: dirinv.read_deepmimic(path)),
+        ("json.loads + np.array", by_json),
+    ):
+        fn()
+        sec = _best(fn, repeats)
+        rows.append(
+            {"reader": name, "file": path.name, "mb": mb, "seconds": sec, "mb_per_s": mb / sec}
+        )
+    rows[0]["ratio_vs_json"] = rows[0]["mb_per_s"] / rows[1]["mb_per_s"]
+    return rows
 
 
 def main() -> None:
@@ -131,6 +166,8 @@ def main() -> None:
             ratio = f"{r['ratio_vs_bvhio']:.0f}x bvhio"
         if "ratio_vs_pybvh" in r:
             ratio += f", {r['ratio_vs_pybvh']:.1f}x pybvh"
+        if "ratio_vs_json" in r:
+            ratio = f"{r['ratio_vs_json']:.1f}x json+numpy"
         print(
             f"{r['reader']:28s} {r['file']:26s} {r['mb']:7.3f} {1e3 * r['seconds']:9.2f} "
             f"{r['mb_per_s']:9.1f}  {ratio}"
