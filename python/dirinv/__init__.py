@@ -22,20 +22,49 @@ from ._api import (
     yaw_quat,
 )
 from ._core import get_num_threads, set_num_threads
+from .features import (
+    Features,
+    Reconstruction,
+    features,
+    matrix_to_quat,
+    quat_to_6d,
+    quat_to_matrix,
+    reconstruct,
+    sign_continuous,
+    sixd_to_matrix,
+    sixd_to_quat,
+)
 from .io import MotionFileError, read_bvh, read_deepmimic, read_motion
 from .motion import Motion
 from .samples import sample_path, samples
 
 __version__ = _core.__version__
 
+
+def __getattr__(name: str):
+    # ``dirinv.plot`` on first use, so that importing dirinv never imports matplotlib.
+    if name == "plot":
+        import importlib
+
+        return importlib.import_module(".plot", __name__)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 __all__ = [
     "canonicalize",
     "canonicalize_with_vectors",
     "clearance",
+    "features",
+    "Features",
     "get_num_threads",
+    "matrix_to_quat",
     "Motion",
     "MotionFileError",
     "multiply",
+    "quat_to_6d",
+    "quat_to_matrix",
+    "reconstruct",
+    "Reconstruction",
     "read_bvh",
     "read_deepmimic",
     "read_motion",
@@ -43,6 +72,9 @@ __all__ = [
     "sample_path",
     "samples",
     "set_num_threads",
+    "sign_continuous",
+    "sixd_to_matrix",
+    "sixd_to_quat",
     "to_invariant",
     "yaw_angle",
     "yaw_quat",
