@@ -753,3 +753,36 @@ def test_parse_releases_the_gil():
     ticks = np.array(ticks)
     inside = sum(int(np.sum((ticks > a + 1e-3) & (ticks < b - 1e-3))) for a, b in windows)
     assert inside > 0, windows
+
+
+def test_mutated_files_never_panic(walk_text):
+    """Random byte edits of a real file give a parse or a BvhParseError, never a panic."""
+    from dirinv import _core
+
+    lines = _lines(walk_text)
+    k = next(i for i, ln in enumerate(lines) if ln.startswith("Frame Time"))
+    lines[k - 1] = "Frames: 3"
+    base = "\n".join(lines[: k + 4]).encode()
+    rng = np.random.default_rng(7)
+    alphabet = np.frombuffer(b" \t\r\n{}-+.eE0123456789:xOFFSETCHANNELS", dtype=np.uint8)
+    outcomes = {"ok": 0, "error": 0}
+    for _ in range(300):
+        b = bytearray(base)
+        for _ in range(int(rng.integers(1, 6))):
+            op = rng.integers(0, 3)
+            at = int(rng.integers(0, len(b)))
+            if op == 0:
+                b[at] = int(rng.choice(alphabet))
+            elif op == 1:
+                del b[at : at + int(rng.integers(1, 20))]
+            else:
+                b[at:at] = bytes(rng.choice(alphabet, int(rng.integers(1, 5))))
+        try:
+            _core.parse_bvh(bytes(b))
+            outcomes["ok"] += 1
+        except _core.BvhParseError as e:
+            msg, line = e.args
+            assert isinstance(msg, str) and msg and 0 <= line <= bytes(b).count(b"\n") + 1
+            outcomes["error"] += 1
+        assert _core.deepmimic_frames(bytes(b)) is None
+    assert outcomes["error"] > 100

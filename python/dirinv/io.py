@@ -3,7 +3,9 @@
 - :func:`read_bvh` parses in Rust (``dirinv._core.parse_bvh``, GIL released, frames in
   parallel) and converts every joint's Euler channels to quaternions there.
 - :func:`read_deepmimic` reads DeepMimic's JSON motion format with forward kinematics
-  through a character file (``humanoid3d_character.txt`` by default).
+  through a character file (``humanoid3d_character.txt`` by default). The frames table is
+  read in one Rust pass (``dirinv._core.deepmimic_frames``); files it does not expect go
+  through Python's ``json`` module, which also words the errors.
 - :func:`read_motion` picks the reader from the file's extension or content (``.npz`` files
   written by :meth:`dirinv.Motion.save` too).
 
