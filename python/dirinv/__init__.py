@@ -34,6 +34,7 @@ from .features import (
     sixd_to_matrix,
     sixd_to_quat,
 )
+from .io import MotionFileError, read_bvh, read_deepmimic, read_motion
 from .motion import Motion
 from .samples import sample_path, samples
 
@@ -58,11 +59,15 @@ __all__ = [
     "get_num_threads",
     "matrix_to_quat",
     "Motion",
+    "MotionFileError",
     "multiply",
     "quat_to_6d",
     "quat_to_matrix",
     "reconstruct",
     "Reconstruction",
+    "read_bvh",
+    "read_deepmimic",
+    "read_motion",
     "rotate",
     "sample_path",
     "samples",

@@ -15,7 +15,7 @@ Errors: a bad row raises :class:`RowError` (a ``ValueError``) with
 raise ``TypeError``.
 """
 
-from typing import Tuple, TypeVar, Union
+from typing import Any, Dict, Optional, Tuple, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -33,6 +33,9 @@ __all__ = [
     "rotate",
     "to_invariant",
     "canonicalize_with_vectors",
+    "BvhParseError",
+    "parse_bvh",
+    "deepmimic_frames",
 ]
 
 __version__: str
@@ -124,3 +127,21 @@ def canonicalize_with_vectors(
 ) -> None:
     """canonicalize into ``out_quat`` and to_invariant of ``k`` vectors per frame into
     ``out_vectors``, reading every input once."""
+
+class BvhParseError(ValueError):
+    """The content of a BVH file is malformed. args: (message, line); line 0: no particular line."""
+
+    args: Tuple[str, int]  # type: ignore[assignment]
+
+def parse_bvh(data: bytes) -> Dict[str, Any]:
+    """Parses the bytes of a BVH file (GIL released, frames in parallel).
+
+    Returns a dict: ``names`` (list of str, End Sites as ``<parent>_end``), ``parents`` (J,)
+    int64, ``offsets`` (J, 3), ``end_site`` (list of bool), ``channels`` (list of str per
+    joint), ``frame_time`` (float), ``root_pos`` (T, 3), ``local_quat`` (T, J, 4) (x, y, z, w),
+    ``local_pos`` (T, J, 3) or None. Raises :class:`BvhParseError`.
+    """
+
+def deepmimic_frames(data: bytes) -> Optional[npt.NDArray[np.float64]]:
+    """The ``"Frames"`` table of a DeepMimic motion file's bytes as a (rows, cols) array, or
+    None when the one-pass reader does not apply (parse the JSON fully then)."""

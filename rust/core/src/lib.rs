@@ -5,7 +5,10 @@
 //! (Pacific Graphics 2019), on flat row-major buffers of `f32` or `f64`. No Python here:
 //! the `dirinv-python` crate converts arrays and maps [`Error`] to exceptions.
 
+pub mod bvh;
+pub mod deepmimic;
 pub mod error;
+mod number;
 mod par;
 pub mod real;
 pub mod yaw;

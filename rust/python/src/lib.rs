@@ -11,6 +11,8 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
+mod bvh;
+mod deepmimic;
 mod yaw;
 
 create_exception!(
@@ -107,5 +109,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
     yaw::register(m)?;
+    bvh::register(m)?;
+    deepmimic::register(m)?;
     Ok(())
 }
