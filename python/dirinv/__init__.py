@@ -24,6 +24,13 @@ from ._api import (
 from ._core import get_num_threads, set_num_threads
 from .motion import Motion
 from .samples import sample_path, samples
+from .search import (
+    ClearanceReport,
+    MotionDirection,
+    clearance_report,
+    fibonacci_sphere,
+    motion_direction,
+)
 
 __version__ = _core.__version__
 
@@ -31,8 +38,13 @@ __all__ = [
     "canonicalize",
     "canonicalize_with_vectors",
     "clearance",
+    "clearance_report",
+    "ClearanceReport",
+    "fibonacci_sphere",
     "get_num_threads",
     "Motion",
+    "motion_direction",
+    "MotionDirection",
     "multiply",
     "rotate",
     "sample_path",

@@ -30,6 +30,10 @@ __all__ = [
     "rotate",
     "multiply",
     "to_invariant",
+    "up_in_root",
+    "fibonacci_sphere",
+    "grid_direction",
+    "hull_direction",
 ]
 
 
@@ -140,3 +144,78 @@ def to_invariant(quat, vectors, direction="x", *, up="y", scalar_first=False) ->
     """Vectors rotated by g_y of quat."""
     gy = yaw_quat(quat, direction, up=up, scalar_first=scalar_first)
     return rotate(gy, vectors, scalar_first=scalar_first)
+
+
+# ----------------------------------------------------------------------------- search
+
+
+def up_in_root(quat, *, up="y", scalar_first=False) -> np.ndarray:
+    """p_t = g_t^{-1}(up): the world vertical seen from the root, shape (..., 3)."""
+    q = _xyzw(quat, scalar_first)
+    conj = q * np.array([-1.0, -1.0, -1.0, 1.0])
+    u = np.array([0.0, 1.0, 0.0]) if parse_up(up) == "y" else np.array([0.0, 0.0, 1.0])
+    return _rotate_xyzw(conj, u)
+
+
+def fibonacci_sphere(n: int) -> np.ndarray:
+    """The symmetric spherical Fibonacci lattice of :func:`dirinv.fibonacci_sphere`.
+
+    Upper half i < ceil(n/2): z = 1 - (2i+1)/n, phi = 2 pi frac(i psi); lower half mirrored.
+    (Here with NumPy's sin/cos, so equal to dirinv's points to about 1e-16.)
+    """
+    h = (n + 1) // 2
+    i = np.arange(h, dtype=np.float64)
+    z = 1.0 - (2.0 * i + 1.0) / n
+    rho = np.sqrt(np.maximum(0.0, 1.0 - z * z))
+    phi = 2.0 * np.pi * np.modf(i * 0.6180339887498949)[0]
+    upper = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
+    lower = -upper[: n - h][::-1]
+    return np.concatenate([upper, lower]) if n else np.zeros((0, 3))
+
+
+def _worst(p: np.ndarray, r: np.ndarray):
+    """(max_t |r . p_t|, lowest t attaining it, clearance at that frame)."""
+    d = np.abs(p @ r)
+    t = int(np.argmax(d))
+    clearance = float(np.arctan2(np.linalg.norm(np.cross(r, p[t])), d[t]))
+    return float(d[t]), t, clearance
+
+
+def grid_direction(quat, samples=4096, *, up="y", scalar_first=False, lattice=None, block=64):
+    """Algorithm 1 of Ma et al. (2019), plainly: score every lattice direction by its worst
+    frame, max_t |r . p_t|, and keep the lowest score (ties: lowest index).
+
+    Returns ``(index, direction, max_dot, worst_frame, clearance)``. ``lattice`` replaces
+    :func:`fibonacci_sphere` (e.g. dirinv's own points); ``block`` candidates are scored per
+    matrix product to bound memory.
+    """
+    p = up_in_root(np.asarray(quat).reshape(-1, 4), up=up, scalar_first=scalar_first)
+    dirs = fibonacci_sphere(samples) if lattice is None else np.asarray(lattice, np.float64)
+    scores = np.empty(len(dirs))
+    for s in range(0, len(dirs), block):
+        scores[s : s + block] = np.abs(p @ dirs[s : s + block].T).max(axis=0)
+    i = int(np.argmin(scores))  # first minimum: ties go to the lowest index
+    m, t, c = _worst(p, dirs[i])
+    return i, dirs[i], m, t, c
+
+
+def hull_direction(quat, *, up="y", scalar_first=False, points=None):
+    """The exact optimum through scipy.spatial.ConvexHull (Qhull) of {+-p_t}.
+
+    max_t |r . p_t| is the support function of K = conv{+-p_t}; its minimum over unit r is
+    the distance from the origin to K's nearest facet, attained at that facet's normal.
+    Returns ``(direction, max_dot, worst_frame, clearance)``. Needs scipy; the clip must not
+    be degenerate (all p_t on one great circle or on one line). ``points`` gives p_t directly.
+    """
+    from scipy.spatial import ConvexHull
+
+    if points is None:
+        p = up_in_root(np.asarray(quat).reshape(-1, 4), up=up, scalar_first=scalar_first)
+    else:
+        p = np.asarray(points, dtype=np.float64)
+    hull = ConvexHull(np.concatenate([p, -p]))
+    normals, offsets = hull.equations[:, :3], hull.equations[:, 3]  # n . x + offset = 0
+    f = int(np.argmin(-offsets))
+    r = normals[f] / np.linalg.norm(normals[f])
+    m, t, c = _worst(p, r)
+    return r, m, t, c

@@ -8,6 +8,7 @@
 pub mod error;
 mod par;
 pub mod real;
+pub mod search;
 pub mod yaw;
 
 pub use error::{Error, Result, RowProblem};

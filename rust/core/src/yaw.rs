@@ -122,7 +122,10 @@ struct DirT<T> {
 
 /// Reads one quaternion row and normalises it.
 #[inline(always)]
-fn load<T: Real>(row: &[T], scalar_first: bool) -> core::result::Result<T::Quat, RowProblem> {
+pub(crate) fn load<T: Real>(
+    row: &[T],
+    scalar_first: bool,
+) -> core::result::Result<T::Quat, RowProblem> {
     let (x, y, z, w) = if scalar_first {
         (row[1], row[2], row[3], row[0])
     } else {

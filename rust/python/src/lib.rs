@@ -11,6 +11,7 @@ use pyo3::create_exception;
 use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
+mod search;
 mod yaw;
 
 create_exception!(
@@ -107,5 +108,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
     yaw::register(m)?;
+    search::register(m)?;
     Ok(())
 }
