@@ -306,7 +306,8 @@ pub fn evaluate(p: &UpPoints, r: [f64; 3]) -> Result<Found> {
 
 fn finish(p: &UpPoints, r: [f64; 3], m: f64, t: usize) -> Found {
     Found {
-        direction: r,
+        // `+ 0.0` turns negative zeros (from sign flips) into zeros.
+        direction: [r[0] + 0.0, r[1] + 0.0, r[2] + 0.0],
         clearance: line_angle(r, p.get(t)),
         worst_frame: t,
         max_dot: m,

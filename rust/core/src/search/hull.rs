@@ -57,6 +57,35 @@ pub(crate) struct Hull {
     vend: Vec<u32>,
     last: u32,
     visible: Vec<u32>,
+    /// A recently created facet per direction cell (cube map), to start point location.
+    bucket: Vec<u32>,
+    /// Point-location statistics: walks that failed and fell back to a full scan.
+    pub(crate) fallbacks: usize,
+}
+
+/// Cells per cube-map face side of the point-location buckets.
+const BUCKET_SIDE: usize = 48;
+
+/// The cube-map cell of a direction.
+#[inline]
+fn cell(p: [f64; 3]) -> usize {
+    let a = [p[0].abs(), p[1].abs(), p[2].abs()];
+    let (axis, u, v) = if a[0] >= a[1] && a[0] >= a[2] {
+        (0, p[1], p[2])
+    } else if a[1] >= a[2] {
+        (1, p[0], p[2])
+    } else {
+        (2, p[0], p[1])
+    };
+    let m = a[axis];
+    if m.is_nan() || m <= 0.0 {
+        return 0;
+    }
+    let face = 2 * axis + usize::from(p[axis] < 0.0);
+    let side = BUCKET_SIDE as f64;
+    let iu = (((u / m + 1.0) * 0.5 * side) as usize).min(BUCKET_SIDE - 1);
+    let iv = (((v / m + 1.0) * 0.5 * side) as usize).min(BUCKET_SIDE - 1);
+    (face * BUCKET_SIDE + iu) * BUCKET_SIDE + iv
 }
 
 #[inline]
@@ -110,6 +139,8 @@ impl Hull {
             vend: Vec::new(),
             last: 0,
             visible: Vec::new(),
+            bucket: vec![u32::MAX; 6 * BUCKET_SIDE * BUCKET_SIDE],
+            fallbacks: 0,
         };
         for (p, l) in pts {
             h.push_vertex(p, l);
@@ -182,6 +213,7 @@ impl Hull {
         self.mark.push(0);
         if h.is_finite() {
             self.heap.push(Reverse(Key(h, id)));
+            self.bucket[cell(n)] = id;
         }
         self.last = id;
         id
@@ -204,11 +236,19 @@ impl Hull {
         fa.n[0] * p[0] + fa.n[1] * p[1] + fa.n[2] * p[2] - fa.h
     }
 
-    /// A live facet that `q` sees: the hint, else a greedy walk, else a full scan.
-    fn find_visible(&self, q: [i64; 3], p: [f64; 3], hint: Option<u32>) -> Option<u32> {
-        let mut f = match hint {
-            Some(h) if self.facets[h as usize].alive => h,
-            _ => self.last,
+    /// A live facet that `q` sees: the hint, else a greedy walk from the facet last created
+    /// near `p`'s direction, else a full scan.
+    fn find_visible(&mut self, q: [i64; 3], p: [f64; 3], hint: Option<u32>) -> Option<u32> {
+        if let Some(h) = hint {
+            if self.facets[h as usize].alive && self.sees(h, q) {
+                return Some(h);
+            }
+        }
+        let b = self.bucket[cell(p)];
+        let mut f = if b != u32::MAX && self.facets[b as usize].alive {
+            b
+        } else {
+            self.last
         };
         if !self.facets[f as usize].alive {
             f = self.facets.iter().rposition(|x| x.alive)? as u32;
@@ -232,6 +272,7 @@ impl Hull {
             f = bf;
             d = bd;
         }
+        self.fallbacks += 1;
         (0..self.facets.len() as u32).find(|&g| self.facets[g as usize].alive && self.sees(g, q))
     }
 

@@ -200,3 +200,42 @@ fn auto_policy() {
     let r = auto(&p, [0.0, 1.0, 0.0], [1.0, 1.0, 0.0], 1.0).unwrap();
     assert_eq!(r.rule, Rule::Exact);
 }
+
+#[test]
+#[ignore]
+fn timing_exact() {
+    for (n, squash) in [(300_000, 1.0)] {
+        let p = random_points(11, n, squash);
+        let t0 = std::time::Instant::now();
+        let e = exact(&p, [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).unwrap();
+        eprintln!(
+            "n {n} squash {squash}: {:?} clearance {} hull {}",
+            t0.elapsed(),
+            e.found.clearance,
+            e.hull_vertices
+        );
+    }
+}
+
+#[test]
+#[ignore]
+fn timing_tree() {
+    for n in [100_000usize, 1_000_000] {
+        let p = random_points(12, n, 1.0);
+        let t0 = std::time::Instant::now();
+        let tree = Tree::build(&p);
+        let tb = t0.elapsed();
+        let mut rng = Rng(5);
+        let t0 = std::time::Instant::now();
+        let mut leaves = 0;
+        for _ in 0..1000 {
+            tree.max_abs_dot(rng.normal3(), f64::INFINITY).unwrap();
+            leaves += tree::LEAVES.with(|c| c.get());
+        }
+        eprintln!(
+            "n {n}: build {tb:?}, 1000 queries {:?}, {} leaves/query",
+            t0.elapsed(),
+            leaves / 1000
+        );
+    }
+}

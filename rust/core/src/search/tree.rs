@@ -1,65 +1,107 @@
 //! A bounding-box tree over the unit vectors `p_t`, for exact `max_t |r . p_t|` queries.
 //!
-//! Points are sorted along a 3-D Morton curve (a stable radix sort, so the order is
-//! deterministic), stored in that order as structure-of-arrays `x, y, z` plus their frame
+//! Points are sorted by cube-map face and along a Hilbert curve on each face (a stable radix
+//! sort, so the order is deterministic), stored in that order as structure-of-arrays `x, y, z` plus their frame
 //! index, and cut into leaves of [`LEAF`] consecutive points. A complete binary tree over the
-//! leaves (heap layout: node 1 is the root, node `k` has children `2k`, `2k + 1`) keeps an
-//! axis-aligned box per node. For a direction `r`, `|r . p|` over a box is bounded by
-//! `max(sum_i max(r_i lo_i, r_i hi_i), -sum_i min(r_i lo_i, r_i hi_i))`; a branch-and-bound
-//! descent visits only boxes that could beat the running maximum. The maximum it returns is
+//! leaves (heap layout: node 1 is the root, node `k` has children `2k`, `2k + 1`) keeps a
+//! bounding cone per node: a unit axis `a` and a half-angle `alpha` (as its cosine and sine)
+//! with every point of the node within `alpha` of `a`. For a direction `r` at angle `theta`
+//! from the line of `a` (`cos theta = |r . a|`), `|r . p| <= cos(max(0, theta - alpha))`,
+//! which is tight for points on the sphere (boxes are not: their corners stick out of it).
+//! A branch-and-bound descent visits only cones that could beat the running maximum. The maximum it returns is
 //! bit-for-bit the maximum a full scan computes with the same dot-product formula, and the
 //! frame is the lowest one attaining it.
 
+use rayon::prelude::*;
+
 use super::UpPoints;
+
+/// Above this many points the build runs its maps in parallel.
+const PAR: usize = 1 << 16;
+
+fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
+    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    (n > 1e-300 && n.is_finite()).then(|| [v[0] / n, v[1] / n, v[2] / n])
+}
 
 /// Points per leaf.
 pub(crate) const LEAF: usize = 32;
-/// Slack added to every box bound: covers the rounding of dot products and bounds.
-const MARGIN: f64 = 1e-14;
+/// Slack added to every cone bound: covers the rounding of dot products and bounds.
+const MARGIN: f64 = 1e-10;
 
 pub(crate) struct Tree {
     pub(crate) x: Vec<f64>,
     pub(crate) y: Vec<f64>,
     pub(crate) z: Vec<f64>,
     pub(crate) frame: Vec<u32>,
-    lo: Vec<[f64; 3]>,
-    hi: Vec<[f64; 3]>,
+    /// Cone axis per node.
+    axis: Vec<[f64; 3]>,
+    /// `(cos alpha, sin alpha)` per node; `cos alpha > 1` marks an empty node.
+    cs: Vec<[f64; 2]>,
     /// Leaf slots (a power of two); node `base + j` is leaf `j`.
     base: usize,
 }
 
-#[inline]
-fn spread10(v: u32) -> u32 {
-    // Spreads the low 10 bits of v to every third bit.
-    let mut x = v & 0x3ff;
-    x = (x | (x << 16)) & 0x030000ff;
-    x = (x | (x << 8)) & 0x0300f00f;
-    x = (x | (x << 4)) & 0x030c30c3;
-    x = (x | (x << 2)) & 0x09249249;
-    x
-}
+/// Bits per face coordinate of the sort key.
+const ORDER: u32 = 8;
 
+/// Index of `(x, y)` (each below `2^ORDER`) along the Hilbert curve of the square.
 #[inline]
-fn quant10(c: f64) -> u32 {
-    ((c + 1.0) * 512.0).clamp(0.0, 1023.0) as u32
-}
-
-/// Stable LSD radix sort of `idx` by `key[idx]` (30-bit keys), three passes of 10 bits.
-fn radix_sort(key: &[u32], n: usize) -> Vec<u32> {
-    let mut a: Vec<u32> = (0..n as u32).collect();
-    let mut b = vec![0u32; n];
-    for pass in 0..3 {
-        let shift = 10 * pass;
-        let mut count = vec![0usize; 1025];
-        for &i in &a {
-            count[((key[i as usize] >> shift) & 0x3ff) as usize + 1] += 1;
+fn hilbert(mut x: u32, mut y: u32) -> u32 {
+    let mut d = 0;
+    let mut s = 1u32 << (ORDER - 1);
+    while s > 0 {
+        let rx = u32::from(x & s > 0);
+        let ry = u32::from(y & s > 0);
+        d += s * s * ((3 * rx) ^ ry);
+        if ry == 0 {
+            if rx == 1 {
+                x = s.wrapping_mul(2).wrapping_sub(1).wrapping_sub(x) & ((1 << ORDER) - 1);
+                y = s.wrapping_mul(2).wrapping_sub(1).wrapping_sub(y) & ((1 << ORDER) - 1);
+            }
+            core::mem::swap(&mut x, &mut y);
         }
-        for k in 0..1024 {
+        s >>= 1;
+    }
+    d
+}
+
+/// Sort key of a unit vector: its cube-map face (dominant axis and sign) and its Hilbert
+/// index on that face (19 bits).
+#[inline]
+fn sort_key(v: [f64; 3]) -> u32 {
+    let a = [v[0].abs(), v[1].abs(), v[2].abs()];
+    let (axis, u, w) = if a[0] >= a[1] && a[0] >= a[2] {
+        (0, v[1], v[2])
+    } else if a[1] >= a[2] {
+        (1, v[0], v[2])
+    } else {
+        (2, v[0], v[1])
+    };
+    let m = a[axis];
+    let face = 2 * axis as u32 + u32::from(v[axis] < 0.0);
+    let side = (1u32 << ORDER) as f64;
+    let q = |c: f64| (((c / m + 1.0) * 0.5 * side) as u32).min((1 << ORDER) - 1);
+    (face << (2 * ORDER)) | hilbert(q(u), q(w))
+}
+
+/// `key << 32 | frame` words sorted by key, stably: a two-pass LSD radix sort (10 + 9 bits).
+fn radix_sort(keys: Vec<u64>) -> Vec<u64> {
+    let n = keys.len();
+    let mut a = keys;
+    let mut b = vec![0u64; n];
+    for (shift, bits) in [(32, 10), (42, 9)] {
+        let mask = (1u64 << bits) - 1;
+        let mut count = vec![0usize; (1 << bits) + 1];
+        for &w in &a {
+            count[((w >> shift) & mask) as usize + 1] += 1;
+        }
+        for k in 0..(1 << bits) {
             count[k + 1] += count[k];
         }
-        for &i in &a {
-            let d = ((key[i as usize] >> shift) & 0x3ff) as usize;
-            b[count[d]] = i;
+        for &w in &a {
+            let d = ((w >> shift) & mask) as usize;
+            b[count[d]] = w;
             count[d] += 1;
         }
         core::mem::swap(&mut a, &mut b);
@@ -71,48 +113,87 @@ impl Tree {
     /// Builds the tree over every point of `p` (at least one).
     pub(crate) fn build(p: &UpPoints) -> Tree {
         let n = p.len();
-        let key: Vec<u32> = (0..n)
-            .map(|t| {
-                spread10(quant10(p.x[t]))
-                    | (spread10(quant10(p.y[t])) << 1)
-                    | (spread10(quant10(p.z[t])) << 2)
-            })
-            .collect();
-        let order = radix_sort(&key, n);
-        let x: Vec<f64> = order.iter().map(|&t| p.x[t as usize]).collect();
-        let y: Vec<f64> = order.iter().map(|&t| p.y[t as usize]).collect();
-        let z: Vec<f64> = order.iter().map(|&t| p.z[t as usize]).collect();
+        let key = |t: usize| -> u64 { (u64::from(sort_key(p.get(t))) << 32) | t as u64 };
+        let keys: Vec<u64> = if n > PAR {
+            (0..n).into_par_iter().with_min_len(PAR).map(key).collect()
+        } else {
+            (0..n).map(key).collect()
+        };
+        let order: Vec<u32> = radix_sort(keys).into_iter().map(|w| w as u32).collect();
+        let gather = |src: &[f64]| -> Vec<f64> {
+            if n > PAR {
+                order
+                    .par_iter()
+                    .with_min_len(PAR)
+                    .map(|&t| src[t as usize])
+                    .collect()
+            } else {
+                order.iter().map(|&t| src[t as usize]).collect()
+            }
+        };
+        let (x, y, z) = (gather(&p.x), gather(&p.y), gather(&p.z));
         let leaves = n.div_ceil(LEAF).max(1);
         let base = leaves.next_power_of_two();
-        let mut lo = vec![[f64::INFINITY; 3]; 2 * base];
-        let mut hi = vec![[f64::NEG_INFINITY; 3]; 2 * base];
+        let mut axis = vec![[0.0; 3]; 2 * base];
+        let mut cs = vec![[2.0, 0.0]; 2 * base];
         for j in 0..leaves {
             let (s, e) = (j * LEAF, ((j + 1) * LEAF).min(n));
-            let (mut l, mut h) = ([f64::INFINITY; 3], [f64::NEG_INFINITY; 3]);
+            let mut m = [0.0; 3];
             for k in s..e {
-                let v = [x[k], y[k], z[k]];
-                for a in 0..3 {
-                    l[a] = l[a].min(v[a]);
-                    h[a] = h[a].max(v[a]);
-                }
+                m = [m[0] + x[k], m[1] + y[k], m[2] + z[k]];
             }
-            lo[base + j] = l;
-            hi[base + j] = h;
+            let a = unit(m).unwrap_or([x[s], y[s], z[s]]);
+            let mut c = 1.0f64;
+            for k in s..e {
+                c = c.min(a[0] * x[k] + a[1] * y[k] + a[2] * z[k]);
+            }
+            axis[base + j] = a;
+            cs[base + j] = [c, (1.0 - c * c).max(0.0).sqrt()];
         }
         for k in (1..base).rev() {
-            let (a, b) = (2 * k, 2 * k + 1);
-            for c in 0..3 {
-                lo[k][c] = lo[a][c].min(lo[b][c]);
-                hi[k][c] = hi[a][c].max(hi[b][c]);
+            let (l, r) = (2 * k, 2 * k + 1);
+            let (el, er) = (cs[l][0] > 1.0, cs[r][0] > 1.0);
+            if el && er {
+                continue;
             }
+            if er || el {
+                let c = if er { l } else { r };
+                axis[k] = axis[c];
+                cs[k] = cs[c];
+                continue;
+            }
+            let (al, ar) = (axis[l], axis[r]);
+            let a = unit([al[0] + ar[0], al[1] + ar[1], al[2] + ar[2]]).unwrap_or(al);
+            let mut c = 1.0f64;
+            for ch in [l, r] {
+                // cos(beta + alpha_child), beta the angle between the axes; -1 past pi.
+                let b = axis[ch];
+                let cb = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+                let x = [
+                    a[1] * b[2] - a[2] * b[1],
+                    a[2] * b[0] - a[0] * b[2],
+                    a[0] * b[1] - a[1] * b[0],
+                ];
+                let sb = (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+                let [ca, sa] = cs[ch];
+                let mut cc = cb * ca - sb * sa;
+                // beta + alpha > pi exactly when the sine of the sum is negative.
+                if sb * ca + cb * sa < 0.0 {
+                    cc = -1.0;
+                }
+                c = c.min(cc);
+            }
+            let c = c.max(-1.0);
+            axis[k] = a;
+            cs[k] = [c, (1.0 - c * c).max(0.0).sqrt()];
         }
         Tree {
             x,
             y,
             z,
             frame: order,
-            lo,
-            hi,
+            axis,
+            cs,
             base,
         }
     }
@@ -122,20 +203,23 @@ impl Tree {
         self.x.len()
     }
 
-    /// Upper bound of `|r . p|` over node `k`'s box; `-inf` for an empty node.
+    /// Upper bound of `|r . p|` over node `k`'s cone; `-inf` for an empty node.
     #[inline(always)]
     fn bound(&self, k: usize, r: [f64; 3]) -> f64 {
-        let (l, h) = (self.lo[k], self.hi[k]);
-        if l[0] > h[0] {
+        let [ca, sa] = self.cs[k];
+        if ca > 1.0 {
             return f64::NEG_INFINITY;
         }
-        let (mut up, mut dn) = (0.0, 0.0);
-        for a in 0..3 {
-            let (u, v) = (r[a] * l[a], r[a] * h[a]);
-            up += u.max(v);
-            dn += u.min(v);
+        let a = self.axis[k];
+        let x = (r[0] * a[0] + r[1] * a[1] + r[2] * a[2]).abs();
+        if x >= ca {
+            return 1.0 + MARGIN;
         }
-        up.max(-dn) + MARGIN
+        let s = (1.0 - x * x).max(0.0).sqrt();
+        if s < 1e-5 {
+            return 1.0 + MARGIN; // too close to the axis for the formula's rounding
+        }
+        x * ca + s * sa + MARGIN
     }
 
     /// `max_t |r . p_t|` and the lowest frame attaining it; `None` as soon as some frame
@@ -143,6 +227,8 @@ impl Tree {
     pub(crate) fn max_abs_dot(&self, r: [f64; 3], stop_above: f64) -> Option<(f64, u32)> {
         let n = self.len();
         let (mut m, mut best) = (-1.0f64, u32::MAX);
+        #[cfg(test)]
+        LEAVES.with(|c| c.set(0));
         let mut stack: [(usize, f64); 128] = [(0, 0.0); 128];
         let mut sp = 1;
         stack[0] = (1, f64::INFINITY);
@@ -155,6 +241,8 @@ impl Tree {
             if k >= self.base {
                 let j = k - self.base;
                 let (s, e) = (j * LEAF, ((j + 1) * LEAF).min(n));
+                #[cfg(test)]
+                LEAVES.with(|c| c.set(c.get() + 1));
                 for i in s..e {
                     let d = (r[0] * self.x[i] + r[1] * self.y[i] + r[2] * self.z[i]).abs();
                     if d > m || (d == m && self.frame[i] < best) {
@@ -181,4 +269,10 @@ impl Tree {
         }
         Some((m, best))
     }
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Leaves visited by the last query on this thread (tests only).
+    pub(crate) static LEAVES: core::cell::Cell<usize> = const { core::cell::Cell::new(0) };
 }
