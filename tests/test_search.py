@@ -5,6 +5,8 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import threading
+import time
 from pathlib import Path
 
 import dirinv
@@ -388,3 +390,25 @@ def test_errors_name_the_argument_and_row():
         dirinv.motion_direction(good, method="auto", min_clearance=float("nan"))
     with pytest.raises(ValueError, match="`up`"):
         dirinv.motion_direction(good, up="x")
+
+
+def test_gil_is_released_during_the_search():
+    q = random_quat(np.random.default_rng(9), 100_000, 1.0)
+    state = {}
+
+    def work():
+        state["start"] = time.perf_counter()
+        dirinv.motion_direction(q, method="grid", samples=16_384, _accel="scan")
+        state["end"] = time.perf_counter()
+
+    worker = threading.Thread(target=work)
+    ticks = []
+    worker.start()
+    while worker.is_alive():
+        ticks.append(time.perf_counter())
+    worker.join()
+    during = [t for t in ticks if state["start"] <= t <= state["end"]]
+    duration = state["end"] - state["start"]
+    gaps = np.diff([state["start"], *during, state["end"]])
+    # Holding the GIL would freeze this loop for the whole call.
+    assert gaps.max() < 0.5 * duration, (gaps.max(), duration)

@@ -40,9 +40,14 @@ use tree::Tree;
 
 /// Frames per parallel task in the linear scans.
 const CHUNK: usize = 1 << 14;
-/// Below this `|a x p|` (resp. `|n . p|`) every frame counts as parallel to the first
-/// (resp. as on one great circle).
-const DEGENERATE: f64 = 1e-12;
+/// Below this `|a x p|` every frame counts as parallel to the first (the answer, orthogonal
+/// to it, is then within this many radians of the optimum).
+const COLLINEAR: f64 = 1e-9;
+/// Below this `|n . p|` every frame counts as on the great circle of pole `n`.
+const COPLANAR: f64 = 1e-12;
+/// Below this `|a x p|` spread the hull's facet normals lose accuracy to quantisation, so the
+/// orthogonal direction of the collinear case is scored as a candidate too.
+const NEEDLE: f64 = 1e-3;
 /// A frame beyond a hull facet by less than this (in `|r . p|`) does not refute it; covers
 /// the 8e-13 quantisation of hull vertices.
 const VIOLATION: f64 = 4e-12;
@@ -511,13 +516,13 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
         let c = cross(a, p.get(t));
         dot(c, c)
     });
-    if s2.sqrt() <= DEGENERATE {
+    if s2.sqrt() <= COLLINEAR {
         return degenerate(perpendicular(a, &prefer), Case::Collinear);
     }
     let c = p.get(ic);
     let pole = unit(cross(a, c)).unwrap_or([0.0, 1.0, 0.0]);
     let (dd, id) = argmax(n, |t| dot(pole, p.get(t)).abs());
-    if dd <= DEGENERATE {
+    if dd <= COPLANAR {
         return degenerate(orient_sign(pole, &prefer), Case::GreatCircle);
     }
     let d = p.get(id);
@@ -580,7 +585,8 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
     let (va, vb, vc) = (vert(0), vert(1), vert(2));
     let sub = |x: [f64; 3], y: [f64; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
     let mut best: Option<(f64, [f64; 3], usize)> = None;
-    let cands = [unit(cross(sub(vb, va), sub(vc, va))), Some(fa.n)];
+    let needle = (s2.sqrt() < NEEDLE).then(|| perpendicular(a, &prefer));
+    let cands = [unit(cross(sub(vb, va), sub(vc, va))), Some(fa.n), needle];
     for r in cands.into_iter().flatten() {
         let r = orient_sign(r, &prefer);
         if let Some((m, t)) = tree.max_abs_dot(r, f64::INFINITY) {

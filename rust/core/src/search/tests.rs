@@ -175,7 +175,7 @@ fn bad_input_is_an_error() {
     };
     let e = UpPoints::from_quat::<f64>(&[], conv).unwrap_err();
     assert!(e.to_string().contains("no frames"));
-    let mut q = vec![0.0f32, 0.0, 0.0, 1.0].repeat(40_000);
+    let mut q = [0.0f32, 0.0, 0.0, 1.0].repeat(40_000);
     q[4 * 30_001 + 2] = f32::NAN;
     q[4 * 39_000..4 * 39_001].fill(0.0);
     let e = UpPoints::from_quat(&q, conv).unwrap_err();
@@ -204,7 +204,7 @@ fn auto_policy() {
 #[test]
 #[ignore]
 fn timing_exact() {
-    for (n, squash) in [(300_000, 1.0)] {
+    for (n, squash) in [(100_000, 1.0), (1_000_000, 0.2)] {
         let p = random_points(11, n, squash);
         let t0 = std::time::Instant::now();
         let e = exact(&p, [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).unwrap();
@@ -237,5 +237,29 @@ fn timing_tree() {
             t0.elapsed(),
             leaves / 1000
         );
+    }
+}
+
+#[test]
+fn near_degenerate_clips_stay_near_optimal() {
+    let prefer = [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]];
+    for spread in [1e-11, 1e-8, 1e-5, 1e-2] {
+        let mut rng = Rng(42);
+        let v: Vec<[f64; 3]> = (0..500)
+            .map(|_| {
+                let e = rng.normal3();
+                [e[0] * spread, 1.0, e[2] * spread]
+            })
+            .collect();
+        let p = UpPoints::from_vectors(&v).unwrap();
+        let e = exact(&p, prefer).unwrap();
+        let g = grid(&p, 4096, GridAccel::Tree).unwrap();
+        // Within the documented 1e-9 of the optimum, so never below a grid answer by more.
+        assert!(
+            e.found.clearance >= g.found.clearance - 1e-9,
+            "spread {spread}"
+        );
+        // No direction beats pi/2; the answer is within ~spread of it.
+        assert!(e.found.clearance > core::f64::consts::FRAC_PI_2 - 2.0 * spread - 1e-9);
     }
 }

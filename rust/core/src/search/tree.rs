@@ -45,23 +45,22 @@ pub(crate) struct Tree {
 /// Bits per face coordinate of the sort key.
 const ORDER: u32 = 8;
 
-/// Index of `(x, y)` (each below `2^ORDER`) along the Hilbert curve of the square.
+/// Index of `(x, y)` (each below `2^ORDER`) along the Hilbert curve of the square, from a
+/// branch-free table walk over pairs of bits.
 #[inline]
-fn hilbert(mut x: u32, mut y: u32) -> u32 {
-    let mut d = 0;
-    let mut s = 1u32 << (ORDER - 1);
-    while s > 0 {
-        let rx = u32::from(x & s > 0);
-        let ry = u32::from(y & s > 0);
-        d += s * s * ((3 * rx) ^ ry);
-        if ry == 0 {
-            if rx == 1 {
-                x = s.wrapping_mul(2).wrapping_sub(1).wrapping_sub(x) & ((1 << ORDER) - 1);
-                y = s.wrapping_mul(2).wrapping_sub(1).wrapping_sub(y) & ((1 << ORDER) - 1);
-            }
-            core::mem::swap(&mut x, &mut y);
-        }
-        s >>= 1;
+fn hilbert(x: u32, y: u32) -> u32 {
+    // States: the curve's orientation (identity, transpose, anti-transpose, half turn);
+    // per state and quadrant `x_bit << 1 | y_bit`: the digit and the next state.
+    const DIGIT: [[u32; 4]; 4] = [[0, 1, 3, 2], [0, 3, 1, 2], [2, 1, 3, 0], [2, 3, 1, 0]];
+    const NEXT: [[usize; 4]; 4] = [[1, 0, 2, 0], [0, 3, 1, 1], [2, 2, 0, 3], [3, 1, 3, 2]];
+    let mut state = 0usize;
+    let mut d = 0u32;
+    let mut k = ORDER;
+    while k > 0 {
+        k -= 1;
+        let q = (((x >> k) & 1) << 1 | ((y >> k) & 1)) as usize;
+        d = (d << 2) | DIGIT[state][q];
+        state = NEXT[state][q];
     }
     d
 }
@@ -275,4 +274,24 @@ impl Tree {
 thread_local! {
     /// Leaves visited by the last query on this thread (tests only).
     pub(crate) static LEAVES: core::cell::Cell<usize> = const { core::cell::Cell::new(0) };
+}
+
+#[cfg(test)]
+mod hilbert_tests {
+    use super::*;
+
+    #[test]
+    fn hilbert_is_a_continuous_bijection() {
+        let n = 1u32 << ORDER;
+        let mut at = vec![(u32::MAX, u32::MAX); (n * n) as usize];
+        for x in 0..n {
+            for y in 0..n {
+                at[hilbert(x, y) as usize] = (x, y);
+            }
+        }
+        for w in at.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            assert_eq!(a.0.abs_diff(b.0) + a.1.abs_diff(b.1), 1);
+        }
+    }
 }
