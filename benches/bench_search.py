@@ -1,6 +1,6 @@
 """Benchmark of the motion-direction search against the NumPy / scipy references.
 
-    python benches/bench_search.py          # issue 3 sizes (minutes: scipy dominates)
+    python benches/bench_search.py          # issue 3 sizes (~3 min: scipy dominates)
     python benches/bench_search.py --quick  # smaller sizes, seconds
 
 Cases (issue 3): the grid search (Algorithm 1) with N = 4,096 lattice directions over
@@ -91,8 +91,6 @@ def run(quick: bool = False) -> List[Dict[str, object]]:
     sizes = [10_000, 100_000] if quick else [10_000, 100_000, 1_000_000]
     for kind in ("mocap", "uniform"):
         for n in sizes:
-            if kind == "uniform" and n > 100_000:
-                continue  # minutes in both; see the closing note of issue 3
             q = make_clip(kind, n, seed=n)
             p = ref.up_in_root(q)
             t_rust, e = _best(lambda q=q: dirinv.motion_direction(q), 3 if n < 10**6 else 2)

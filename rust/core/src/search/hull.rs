@@ -59,8 +59,6 @@ pub(crate) struct Hull {
     visible: Vec<u32>,
     /// A recently created facet per direction cell (cube map), to start point location.
     bucket: Vec<u32>,
-    /// Point-location statistics: walks that failed and fell back to a full scan.
-    pub(crate) fallbacks: usize,
 }
 
 /// Cells per cube-map face side of the point-location buckets.
@@ -140,7 +138,6 @@ impl Hull {
             last: 0,
             visible: Vec::new(),
             bucket: vec![u32::MAX; 6 * BUCKET_SIDE * BUCKET_SIDE],
-            fallbacks: 0,
         };
         for (p, l) in pts {
             h.push_vertex(p, l);
@@ -238,7 +235,7 @@ impl Hull {
 
     /// A live facet that `q` sees: the hint, else a greedy walk from the facet last created
     /// near `p`'s direction, else a full scan.
-    fn find_visible(&mut self, q: [i64; 3], p: [f64; 3], hint: Option<u32>) -> Option<u32> {
+    fn find_visible(&self, q: [i64; 3], p: [f64; 3], hint: Option<u32>) -> Option<u32> {
         if let Some(h) = hint {
             if self.facets[h as usize].alive && self.sees(h, q) {
                 return Some(h);
@@ -272,7 +269,6 @@ impl Hull {
             f = bf;
             d = bd;
         }
-        self.fallbacks += 1;
         (0..self.facets.len() as u32).find(|&g| self.facets[g as usize].alive && self.sees(g, q))
     }
 
@@ -331,6 +327,11 @@ impl Hull {
         }
         for &f in &visible {
             self.facets[f as usize].alive = false;
+            // Keep the bucket of a dying facet pointing into the cone that replaces it.
+            let c = cell(self.facets[f as usize].n);
+            if self.bucket[c] == f {
+                self.bucket[c] = created[0];
+            }
         }
         self.visible = visible;
         true
