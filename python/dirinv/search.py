@@ -27,7 +27,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import numbers
-from typing import Any, Dict, List, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -37,6 +37,7 @@ from ._conventions import float_array, parse_direction, parse_up
 __all__ = [
     "MotionDirection",
     "ClearanceReport",
+    "ReportRow",
     "motion_direction",
     "clearance_report",
     "fibonacci_sphere",
@@ -385,7 +386,8 @@ def motion_direction(
         clips (arrays of shape (T_i, 4) or Motions; lengths may differ) gives a list of
         results, computed in parallel.
     method : {"exact", "grid", "auto"}
-        "exact": the global optimum over the whole sphere (exact to ~1e-12 rad).
+        "exact": the global optimum over the whole sphere, certified on every frame (to
+        ~1e-12 in ``cos(clearance)``, i.e. far below 1e-9 rad for any useful clearance).
         "grid": the paper's Algorithm 1 over ``fibonacci_sphere(samples)``.
         "auto": the facing axis if ``c(facing) >= min_clearance``, else the lateral axis if
         ``c(lateral) >= min_clearance``, else the exact optimum; ``rule`` says which.
@@ -495,10 +497,3 @@ def clearance_report(
             )
         )
     return out if listed else out[0]
-
-
-def _score(quat: Any, direction: Any, **kw: Any) -> Sequence[float]:
-    """(clearance, worst_frame) of one direction (used by tests and the report)."""
-    listed, clips = _clips(quat, kw.get("up", "y"), kw.get("scalar_first", False), direction, None)
-    rows = _search(clips, listed, "score", 1, 0.0, "tree")
-    return float(rows[0][0][2]), int(rows[0][0][3])

@@ -11,8 +11,8 @@
 //!   `ceil(N / 2)` lattice points are scored), candidates in parallel, and the best (lowest
 //!   score, ties to the lowest index) is returned. A candidate is abandoned as soon as one of
 //!   its frames is worse than the best complete score so far, which can never change the
-//!   answer. [`GridAccel::Tree`] visits the frames through a bounding-box tree
-//!   (nearest frames first, boxes that cannot matter skipped) and returns bit-for-bit the
+//!   answer. [`GridAccel::Tree`] visits the frames through a tree of bounding cones
+//!   (nearest frames first, cones that cannot matter skipped) and returns bit-for-bit the
 //!   answer of the plain structure-of-arrays scan [`GridAccel::Scan`].
 //! - [`exact`]: the optimum over the whole sphere. `max_t |r . p_t|` is the support function
 //!   of `K = conv{+-p_t}`; its minimum over unit `r` is `K`'s inradius, attained at the
@@ -108,6 +108,12 @@ impl UpPoints {
                 "`quat` has no frames: a clip needs at least one".into(),
             ));
         }
+        if n > u32::MAX as usize {
+            return Err(Error::Invalid(format!(
+                "`quat` has {n} frames; a clip can have at most {}",
+                u32::MAX
+            )));
+        }
         let mut p = UpPoints {
             x: vec![0.0; n],
             y: vec![0.0; n],
@@ -163,8 +169,11 @@ impl UpPoints {
     /// # Errors
     /// [`Error::Invalid`] if empty, [`Error::BadRow`] for a zero or non-finite vector.
     pub fn from_vectors(v: &[[f64; 3]]) -> Result<UpPoints> {
-        if v.is_empty() {
-            return Err(Error::Invalid("no points".into()));
+        if v.is_empty() || v.len() > u32::MAX as usize {
+            return Err(Error::Invalid(format!(
+                "{} points: between 1 and 2^32 - 1 are needed",
+                v.len()
+            )));
         }
         let mut p = UpPoints::default();
         for (t, a) in v.iter().enumerate() {

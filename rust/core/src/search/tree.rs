@@ -45,22 +45,47 @@ pub(crate) struct Tree {
 /// Bits per face coordinate of the sort key.
 const ORDER: u32 = 8;
 
-/// Index of `(x, y)` (each below `2^ORDER`) along the Hilbert curve of the square, from a
-/// branch-free table walk over pairs of bits.
+/// The Hilbert curve's states: its orientation (identity, transpose, anti-transpose, half
+/// turn). Per state and quadrant `x_bit << 1 | y_bit`: the digit and the next state.
+const DIGIT: [[u32; 4]; 4] = [[0, 1, 3, 2], [0, 3, 1, 2], [2, 1, 3, 0], [2, 3, 1, 0]];
+const NEXT: [[u8; 4]; 4] = [[1, 0, 2, 0], [0, 3, 1, 1], [2, 2, 0, 3], [3, 1, 3, 2]];
+
+/// The same automaton two levels at a time: per state and `x2 << 2 | y2` (two bits of each
+/// coordinate), `digits << 2 | next state`.
+const PAIR: [[u8; 16]; 4] = {
+    let mut t = [[0u8; 16]; 4];
+    let mut s = 0;
+    while s < 4 {
+        let mut c = 0;
+        while c < 16 {
+            let (x2, y2) = (c >> 2, c & 3);
+            let q1 = ((x2 >> 1) << 1) | (y2 >> 1);
+            let d1 = DIGIT[s][q1];
+            let s1 = NEXT[s][q1] as usize;
+            let q0 = ((x2 & 1) << 1) | (y2 & 1);
+            let d0 = DIGIT[s1][q0];
+            let s0 = NEXT[s1][q0] as u32;
+            t[s][c] = (((d1 << 2 | d0) << 2) | s0) as u8;
+            c += 1;
+        }
+        s += 1;
+    }
+    t
+};
+
+/// Index of `(x, y)` (each below `2^ORDER`) along the Hilbert curve of the square, by a
+/// table-driven automaton (no data-dependent branches).
 #[inline]
 fn hilbert(x: u32, y: u32) -> u32 {
-    // States: the curve's orientation (identity, transpose, anti-transpose, half turn);
-    // per state and quadrant `x_bit << 1 | y_bit`: the digit and the next state.
-    const DIGIT: [[u32; 4]; 4] = [[0, 1, 3, 2], [0, 3, 1, 2], [2, 1, 3, 0], [2, 3, 1, 0]];
-    const NEXT: [[usize; 4]; 4] = [[1, 0, 2, 0], [0, 3, 1, 1], [2, 2, 0, 3], [3, 1, 3, 2]];
     let mut state = 0usize;
     let mut d = 0u32;
     let mut k = ORDER;
     while k > 0 {
-        k -= 1;
-        let q = (((x >> k) & 1) << 1 | ((y >> k) & 1)) as usize;
-        d = (d << 2) | DIGIT[state][q];
-        state = NEXT[state][q];
+        k -= 2;
+        let c = ((((x >> k) & 3) << 2) | ((y >> k) & 3)) as usize;
+        let e = u32::from(PAIR[state & 3][c & 15]);
+        d = (d << 4) | (e >> 2);
+        state = (e & 3) as usize;
     }
     d
 }
@@ -77,10 +102,10 @@ fn sort_key(v: [f64; 3]) -> u32 {
     } else {
         (2, v[0], v[1])
     };
-    let m = a[axis];
+    let half = 0.5 * (1u32 << ORDER) as f64;
+    let scale = half / a[axis];
     let face = 2 * axis as u32 + u32::from(v[axis] < 0.0);
-    let side = (1u32 << ORDER) as f64;
-    let q = |c: f64| (((c / m + 1.0) * 0.5 * side) as u32).min((1 << ORDER) - 1);
+    let q = |c: f64| ((c * scale + half) as u32).min((1 << ORDER) - 1);
     (face << (2 * ORDER)) | hilbert(q(u), q(w))
 }
 
