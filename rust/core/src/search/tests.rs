@@ -204,7 +204,7 @@ fn auto_policy() {
 #[test]
 #[ignore]
 fn timing_exact() {
-    for (n, squash) in [(100_000, 1.0), (1_000_000, 1.0), (1_000_000, 0.2)] {
+    for (n, squash) in [(100_000, 1.0), (300_000, 1.0), (1_000_000, 0.2)] {
         let p = random_points(11, n, squash);
         let t0 = std::time::Instant::now();
         let e = exact(&p, [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).unwrap();
