@@ -102,6 +102,19 @@ def test_exact_matches_convex_hull_on_random_clips(n, spread, seed):
     assert abs(np.linalg.norm(e.direction) - 1.0) < 1e-15
 
 
+def test_exact_on_a_long_smooth_clip():
+    # A slow smooth motion at a high frame rate: hull facets between consecutive frames are
+    # slivers, whose normals must stay accurate.
+    t = np.linspace(0, 6 * np.pi, 20_000)
+    ang = np.stack([0.9 * np.sin(t), 0.7 * np.sin(0.37 * t + 1), 1.2 * np.sin(0.23 * t + 2)], 1)
+    n = np.linalg.norm(ang, axis=1, keepdims=True)
+    q = np.concatenate([ang / n * np.sin(n / 2), np.cos(n / 2)], 1)
+    e = dirinv.motion_direction(q)
+    assert abs(e.clearance - _hull_clearance(q)) < 1e-9
+    g = dirinv.motion_direction(q, method="grid", samples=16_384)
+    assert g.clearance <= e.clearance + 1e-12
+
+
 def test_exact_never_below_grid_and_grid_converges(clips):
     rng = np.random.default_rng(7)
     sets = list(clips.values())[:4] + [random_quat(rng, 2000, 0.5)]

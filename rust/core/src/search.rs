@@ -49,7 +49,7 @@ const COPLANAR: f64 = 1e-12;
 /// orthogonal direction of the collinear case is scored as a candidate too.
 const NEEDLE: f64 = 1e-3;
 /// A frame beyond a hull facet by less than this (in `|r . p|`) does not refute it; covers
-/// the 8e-13 quantisation of hull vertices.
+/// the 8e-13 quantisation of the hull's predicates.
 const VIOLATION: f64 = 4e-12;
 /// Frames (with their antipodes) seeding the exact hull, spread along the tree's curve.
 const SEEDS: usize = 64;

@@ -9,7 +9,8 @@
 //! moves a point by at most 8e-13, far below the 1e-9 rad the search promises.
 //!
 //! Each facet keeps its outward unit normal and its plane's distance from the origin in
-//! `f64`; a min-heap on that distance finds the facet nearest the origin.
+//! `f64`, computed from the unquantised vertices; a min-heap on that distance finds the facet
+//! nearest the origin.
 
 use core::cmp::{Ordering, Reverse};
 use std::collections::BinaryHeap;
@@ -173,13 +174,10 @@ impl Hull {
     }
 
     fn push_vertex(&mut self, p: [f64; 3], label: (u32, bool)) -> u32 {
-        let q = quantise(p);
-        self.vq.push(q);
-        self.vf.push([
-            q[0] as f64 / SCALE,
-            q[1] as f64 / SCALE,
-            q[2] as f64 / SCALE,
-        ]);
+        // Predicates use the quantised point, facet planes the original one: planes then pass
+        // through their own frames exactly, and thin facets keep accurate normals.
+        self.vq.push(quantise(p));
+        self.vf.push(p);
         self.label.push(label);
         self.vmark.push(0);
         self.vstart.push(0);
