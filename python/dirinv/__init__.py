@@ -37,6 +37,13 @@ from .features import (
 from .io import MotionFileError, read_bvh, read_deepmimic, read_motion
 from .motion import Motion
 from .samples import sample_path, samples
+from .search import (
+    ClearanceReport,
+    MotionDirection,
+    clearance_report,
+    fibonacci_sphere,
+    motion_direction,
+)
 
 __version__ = _core.__version__
 
@@ -56,10 +63,15 @@ __all__ = [
     "clearance",
     "features",
     "Features",
+    "clearance_report",
+    "ClearanceReport",
+    "fibonacci_sphere",
     "get_num_threads",
     "matrix_to_quat",
     "Motion",
     "MotionFileError",
+    "motion_direction",
+    "MotionDirection",
     "multiply",
     "quat_to_6d",
     "quat_to_matrix",

@@ -11,6 +11,7 @@ pub mod error;
 mod number;
 mod par;
 pub mod real;
+pub mod search;
 pub mod yaw;
 
 pub use error::{Error, Result, RowProblem};

@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 
 mod bvh;
 mod deepmimic;
+mod search;
 mod yaw;
 
 create_exception!(
@@ -111,5 +112,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     yaw::register(m)?;
     bvh::register(m)?;
     deepmimic::register(m)?;
+    search::register(m)?;
     Ok(())
 }
