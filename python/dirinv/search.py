@@ -416,6 +416,15 @@ def motion_direction(
     TypeError
         Non-integer ``samples``, non-numeric input.
 
+    Notes
+    -----
+    Rows are normalised and ``p_t`` is computed in float64 whatever the input dtype. The
+    exact search is certified to ~1e-12 in ``cos(clearance)`` except on nearly collinear
+    clips (every ``p_t`` within 1e-9 to 1e-3 rad of one line), where it returns the better of
+    the hull's answer and the orthogonal direction, within ``min(spread, 1e-12 / spread)``
+    rad of the optimum. Uniformly spread clips (``p_t`` all over the sphere) are its slow
+    case: the certified subset grows to about a quarter of the frames.
+
     Examples
     --------
     >>> import numpy as np, dirinv
