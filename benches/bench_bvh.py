@@ -129,8 +129,9 @@ def _deepmimic_rows(repeats: int) -> List[Dict]:
     """DeepMimic JSON (the longest shared clip): dirinv.read_deepmimic vs json + NumPy."""
     import json
 
-    import dirinv
     import numpy as np
+
+    import dirinv
 
     path = DATA.parent / "deepmimic" / "humanoid3d_long_walk1.txt"
     if not path.is_file():

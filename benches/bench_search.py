@@ -24,8 +24,9 @@ import math
 import time
 from typing import Callable, Dict, List
 
-import dirinv
 import numpy as np
+
+import dirinv
 from dirinv import reference as ref
 
 

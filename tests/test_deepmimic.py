@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import json
 
-import dirinv
 import numpy as np
 import pytest
 from helpers import DEEPMIMIC, angle_distance, deepmimic_clips, rotation_distance
+
+import dirinv
 
 CLIPS = deepmimic_clips()
 pytestmark = pytest.mark.skipif(not CLIPS, reason=f"no DeepMimic clips in {DEEPMIMIC}")

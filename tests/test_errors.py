@@ -6,9 +6,10 @@ from __future__ import annotations
 import itertools
 import re
 
-import dirinv
 import numpy as np
 import pytest
+
+import dirinv
 from dirinv import _core
 
 IDENT = [0.0, 0.0, 0.0, 1.0]

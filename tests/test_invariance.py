@@ -8,12 +8,13 @@ by -phi and the clearance does not move at all.
 
 from __future__ import annotations
 
-import dirinv
 import numpy as np
-from dirinv import reference
 from helpers import AXES, angle_distance, rotation_distance, to_layout, yaw_about_up
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
+
+import dirinv
+from dirinv import reference
 
 SETTINGS = settings(
     max_examples=150, deadline=None, suppress_health_check=[HealthCheck.filter_too_much]

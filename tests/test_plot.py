@@ -6,13 +6,15 @@ import json
 import sys
 from pathlib import Path
 
-import dirinv
 import numpy as np
 import pytest
 
+import dirinv
+
 pytest.importorskip("matplotlib")
-import dirinv.plot as dplot  # noqa: E402
 import matplotlib.image as mpimg  # noqa: E402
+
+import dirinv.plot as dplot  # noqa: E402
 
 DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
 DEEPMIMIC = DATA / "deepmimic"

@@ -12,9 +12,10 @@ import re
 import warnings
 from pathlib import Path
 
-import dirinv
 import numpy as np
 import pytest
+
+import dirinv
 from dirinv import Motion, MotionFileError, read_bvh, read_deepmimic, read_motion
 from dirinv.io import infer_facing
 

@@ -10,10 +10,8 @@ from __future__ import annotations
 
 import zlib
 
-import dirinv
 import numpy as np
 import pytest
-from dirinv import reference
 from helpers import (
     AXES,
     DIRECTIONS,
@@ -26,6 +24,9 @@ from helpers import (
     to_layout,
     yaw_about_up,
 )
+
+import dirinv
+from dirinv import reference
 
 SIZES = [0, 1, 7, 10_001]
 DTYPES = [np.float64, np.float32]

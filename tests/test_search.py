@@ -9,9 +9,10 @@ import threading
 import time
 from pathlib import Path
 
-import dirinv
 import numpy as np
 import pytest
+
+import dirinv
 from dirinv import reference as ref
 
 DATA = Path(__file__).parents[1] / ".." / "shared" / "data" / "deepmimic"

@@ -14,10 +14,11 @@ import sys
 import threading
 import time
 
-import dirinv
 import numpy as np
 import pytest
 from helpers import random_quats
+
+import dirinv
 
 
 @pytest.fixture

@@ -15,7 +15,7 @@ Errors: a bad row raises :class:`RowError` (a ``ValueError``) with
 raise ``TypeError``.
 """
 
-from typing import Any, Dict, Optional, Tuple, TypeVar, Union
+from typing import Any, Dict, List, Optional, Tuple, TypeVar, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -36,6 +36,8 @@ __all__ = [
     "BvhParseError",
     "parse_bvh",
     "deepmimic_frames",
+    "search_clips",
+    "fibonacci_sphere",
 ]
 
 __version__: str
@@ -145,3 +147,24 @@ def parse_bvh(data: bytes) -> Dict[str, Any]:
 def deepmimic_frames(data: bytes) -> Optional[npt.NDArray[np.float64]]:
     """The ``"Frames"`` table of a DeepMimic motion file's bytes as a (rows, cols) array, or
     None when the one-pass reader does not apply (parse the JSON fully then)."""
+
+_Row = Tuple[str, Tuple[float, float, float], float, int, float, str, Optional[int]]
+
+def search_clips(
+    clips: List[npt.NDArray[_Float]],
+    up: str,
+    scalar_first: bool,
+    method: str,
+    samples: int,
+    facing: _Vec3,
+    lateral: _Vec3,
+    min_clearance: float,
+    accel: str = "tree",
+) -> List[Union[List[_Row], BaseException]]:
+    """Motion-direction search over clips of flat quaternion buffers (GIL released, clips in
+    parallel). ``method``: "grid", "exact", "auto", "report" or "score". Per clip, a list of
+    rows ``(name, direction, clearance, worst_frame, max_dot, info, index)`` or the exception
+    that clip raised."""
+
+def fibonacci_sphere(n: int) -> List[float]:
+    """The ``n`` directions of the symmetric spherical Fibonacci lattice, flat (3 * n,)."""

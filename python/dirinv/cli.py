@@ -1,69 +1,351 @@
-"""The ``dirinv`` command line.
+"""The ``dirinv`` command line: analyse clips and write direction-invariant features.
 
-Conventions: DeepMimic files are Y-up with (w, x, y, z) quaternions; dirinv reports
-clearance, the angle between a root axis seen in the world and the vertical line, in
-degrees: near 0 means the yaw about that axis is undefined (singular) on some frame.
+Conventions
+-----------
+Files are read with their own conventions: DeepMimic clips are Y-up with (w, x, y, z)
+quaternions and face root +X; BVH files are Y-up unless ``--up z`` is given, angles in
+degrees, and each rig's facing axis is inferred from its rest pose. Everything dirinv
+writes uses (x, y, z, w) quaternions.
+
+Clearance of a root-frame direction r is the smallest angle, over the clip, between g_t(r)
+and the vertical line, in degrees. Near 0 the yaw about r is undefined on some frame (a
+singularity of the facing direction, as in backflips, crawls and get-ups); the motion
+direction chosen by "auto" or "exact" keeps it large.
+
+Examples
+--------
+  dirinv analyze                          # the bundled sample clips
+  dirinv analyze ../shared/data --plot plots
+  dirinv features clips/ --direction auto --kind dim --out features/
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import os
 import sys
+import time
 from pathlib import Path
-from typing import List, Optional, Sequence
+from typing import Any, Dict, Iterable, List, Optional, Sequence
 
 import numpy as np
 
-from . import __version__, clearance
-from .samples import samples
+from . import __version__
+
+MOTION_SUFFIXES = (".bvh", ".txt", ".json")
 
 
-def _root_quats_deepmimic(path: Path) -> np.ndarray:
-    with open(path, encoding="utf-8") as f:
-        data = json.load(f)
-    frames = np.asarray(data["Frames"], dtype=np.float64)
-    return frames[:, 4:8]  # (w, x, y, z)
+# ----------------------------------------------------------------------------- files
 
 
-def _analyze(paths: Sequence[Path], as_json: bool) -> int:
-    rows = []
+def _is_character_file(path: Path) -> bool:
+    """DeepMimic character (skeleton) files sit beside clips; they are not motions."""
+    if path.suffix.lower() == ".bvh":
+        return False
+    try:
+        with open(path, encoding="utf-8", errors="replace") as f:
+            head = f.read(4096)
+    except OSError:
+        return False
+    return '"Skeleton"' in head and '"Frames"' not in head
+
+
+def collect_paths(paths: Sequence[Path]) -> List[Path]:
+    """Files given, plus motion files found (recursively, sorted) in folders given.
+
+    Folders contribute ``.bvh`` files and DeepMimic ``.txt``/``.json`` clips (character files
+    are skipped); files named explicitly are always kept, so a bad one is reported.
+    """
+    out: List[Path] = []
     for p in paths:
-        q = _root_quats_deepmimic(p)
-        row = {"clip": p.name, "frames": int(len(q))}
-        for axis in "xyz":
-            c = clearance(q, axis, up="y", scalar_first=True)
-            row[f"clearance_{axis}_deg"] = float(np.degrees(c.min()))
-        rows.append(row)
-    if as_json:
-        print(json.dumps(rows, indent=2))
-        return 0
-    print(f"{'clip':32s} {'frames':>6s}  min clearance (deg):  {'X':>6s} {'Y':>6s} {'Z':>6s}")
-    for r in rows:
-        flag = "  <- facing X near-singular" if r["clearance_x_deg"] < 15 else ""
-        print(
-            f"{r['clip']:32s} {r['frames']:6d}  {'':20s} {r['clearance_x_deg']:6.1f} "
-            f"{r['clearance_y_deg']:6.1f} {r['clearance_z_deg']:6.1f}{flag}"
+        if p.is_dir():
+            found = sorted(
+                q
+                for q in p.rglob("*")
+                if q.is_file()
+                and q.suffix.lower() in MOTION_SUFFIXES
+                and not q.name.startswith(".")
+                and not q.name.upper().startswith("LICENSE")
+                and q.name.upper() != "README.TXT"
+                and not _is_character_file(q)
+            )
+            out.extend(found)
+        else:
+            out.append(p)
+    seen = set()
+    unique = []
+    for p in out:
+        key = os.path.abspath(p)
+        if key not in seen:
+            seen.add(key)
+            unique.append(p)
+    return unique
+
+
+class Progress:
+    """A one-line progress bar on stderr (only when stderr is a terminal)."""
+
+    def __init__(self, total: int, what: str, enabled: Optional[bool] = None):
+        self.total = total
+        self.what = what
+        self.done = 0
+        self.start = time.perf_counter()
+        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+
+    def step(self, label: str) -> None:
+        self.done += 1
+        if not self.enabled or self.total <= 1:
+            return
+        width = 28
+        filled = int(width * self.done / self.total)
+        bar = "#" * filled + "-" * (width - filled)
+        el = time.perf_counter() - self.start
+        sys.stderr.write(
+            f"\r{self.what} [{bar}] {self.done}/{self.total} {el:5.1f}s {label[:40]:40s}"
         )
+        if self.done == self.total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+def _read(path: Path, up: Optional[str]):
+    from .io import read_motion
+
+    if _is_character_file(path):
+        raise ValueError(f"{path}: a DeepMimic character file, not a motion clip")
+    if up is not None and path.suffix.lower() == ".bvh":
+        return read_motion(path, up=up)
+    return read_motion(path)
+
+
+def _report_failure(path: Path, err: BaseException, prog: Progress) -> None:
+    """One line on stderr: the file and the reason (the reason names the line if it can)."""
+    text = str(err) or type(err).__name__
+    where = str(path)
+    msg = text if text.startswith(where) else f"{where}: {text}"
+    lead = "\n" if prog.enabled and prog.done else ""
+    print(f"{lead}error: {msg}", file=sys.stderr)
+
+
+def _fmt_vec(v: Iterable[float]) -> str:
+    return "(" + ", ".join(f"{c:+.3f}" for c in v) + ")"
+
+
+# ----------------------------------------------------------------------------- analyze
+
+
+def analyze_motion(motion: Any, min_clearance_deg: float = 30.0) -> Dict[str, Any]:
+    """The per-clip report of ``dirinv analyze`` as a JSON-ready dict (angles in degrees)."""
+    from . import clearance, motion_direction
+
+    row: Dict[str, Any] = {
+        "clip": Path(motion.source).name if motion.source else motion.name,
+        "source": motion.source,
+        "frames": motion.num_frames,
+        "duration_s": round(motion.duration, 6),
+        "fps": round(1.0 / motion.frame_time, 6),
+        "up": motion.up,
+        "facing": list(motion.facing),
+        "lateral": list(motion.lateral),
+    }
+    for axis in "xyz":
+        c = clearance(motion, axis)
+        row[f"clearance_{axis}_deg"] = float(np.degrees(np.min(c)))
+    row["clearance_facing_deg"] = float(np.degrees(np.min(clearance(motion, motion.facing))))
+    auto = motion_direction(motion, method="auto", min_clearance=math.radians(min_clearance_deg))
+    exact = motion_direction(motion, method="exact")
+    row["auto"] = {
+        "direction": [float(c) for c in auto.direction],
+        "clearance_deg": float(np.degrees(auto.clearance)),
+        "rule": str(getattr(auto, "rule", "")),
+    }
+    row["exact"] = {
+        "direction": [float(c) for c in exact.direction],
+        "clearance_deg": float(np.degrees(exact.clearance)),
+        "worst_frame": int(exact.worst_frame),
+    }
+    row["facing_near_singular"] = row["clearance_facing_deg"] < min_clearance_deg
+    return row
+
+
+def _print_table(rows: List[Dict[str, Any]], min_clearance_deg: float) -> None:
+    head = (
+        f"{'clip':28s} {'frames':>6s} {'sec':>6s} | {'X':>5s} {'Y':>5s} {'Z':>5s} "
+        f"{'face':>5s} | {'auto (rule)':28s} | {'exact optimum':30s}"
+    )
+    print("min clearance over the clip, degrees (0 = singular frame)")
+    print(head)
+    print("-" * len(head))
+    for r in rows:
+        auto = r["auto"]
+        ex = r["exact"]
+        flag = "  !! facing near-singular" if r["facing_near_singular"] else ""
+        auto_txt = f"{auto['clearance_deg']:5.1f} ({auto['rule']})"
+        ex_txt = f"{ex['clearance_deg']:5.1f} {_fmt_vec(ex['direction'])}"
+        print(
+            f"{r['clip'][:28]:28s} {r['frames']:6d} {r['duration_s']:6.2f} | "
+            f"{r['clearance_x_deg']:5.1f} {r['clearance_y_deg']:5.1f} {r['clearance_z_deg']:5.1f} "
+            f"{r['clearance_facing_deg']:5.1f} | {auto_txt:28s} | {ex_txt:30s}{flag}"
+        )
+    print(
+        f"\nflagged: facing clearance < {min_clearance_deg:g} deg. 'auto' keeps the facing axis, "
+        "else the lateral axis, if clear enough, else the exact optimum."
+    )
+
+
+def _plots(motion: Any, path: Path, out_dir: Path, row: Dict[str, Any]) -> Dict[str, str]:
+    """The three PNGs of one clip (sphere, clearance, features), as ``{kind: path}``."""
+    from .plot import plot_report
+
+    auto = np.array(row["auto"]["direction"])
+    exact = np.array(row["exact"]["direction"])
+    paths = plot_report(
+        motion,
+        out_dir,
+        name=path.stem,
+        directions={"facing": "facing", "lateral": "lateral", "auto": auto, "optimum": exact},
+        dim_direction=auto,
+    )
+    return {k: str(v) for k, v in paths.items()}
+
+
+def cmd_analyze(args: argparse.Namespace) -> int:
+    from .samples import samples
+
+    paths = collect_paths(args.paths) if args.paths else samples()
+    if not paths:
+        print("error: no motion files found", file=sys.stderr)
+        return 2
+    rows, failures = [], 0
+    prog = Progress(len(paths), "analyze")
+    for p in paths:
+        try:
+            m = _read(p, args.up)
+            row = analyze_motion(m, args.min_clearance)
+            if args.plot is not None:
+                row["plots"] = _plots(m, p, args.plot, row)
+            rows.append(row)
+        except Exception as e:  # noqa: BLE001 - one bad file must not stop the rest
+            failures += 1
+            _report_failure(p, e, prog)
+        prog.step(p.name)
+    if args.json:
+        print(json.dumps(rows, indent=2))
+    elif rows:
+        _print_table(rows, args.min_clearance)
+    if failures:
+        print(f"{failures} of {len(paths)} files failed", file=sys.stderr)
+        return 1
     return 0
+
+
+# ----------------------------------------------------------------------------- features
+
+
+def cmd_features(args: argparse.Namespace) -> int:
+    from .features import features
+
+    paths = collect_paths(args.paths)
+    if not paths:
+        print("error: no motion files found", file=sys.stderr)
+        return 2
+    out_dir: Path = args.out
+    out_dir.mkdir(parents=True, exist_ok=True)
+    failures = 0
+    prog = Progress(len(paths), "features")
+    written = []
+    for p in paths:
+        try:
+            m = _read(p, args.up)
+            direction = args.direction
+            if direction == "exact":
+                from . import motion_direction
+
+                direction = motion_direction(m, method="exact").direction
+            f = features(m, direction=direction, kind=args.kind, rotation=args.rotation)
+            target = out_dir / f"{p.stem}.npz"
+            written.append(f.save(target))
+        except Exception as e:  # noqa: BLE001
+            failures += 1
+            _report_failure(p, e, prog)
+        prog.step(p.name)
+    for w in written:
+        print(w)
+    if failures:
+        print(f"{failures} of {len(paths)} files failed", file=sys.stderr)
+        return 1
+    return 0
+
+
+# ----------------------------------------------------------------------------- main
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="dirinv", description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
+    parser.add_argument("--version", action="version", version=f"dirinv {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    an = sub.add_parser(
+        "analyze",
+        help="clearance of the root axes, the auto choice and the exact optimum per clip",
+        description="Per clip: frames, duration, min clearance of root X, Y, Z and the facing "
+        "axis, the 'auto' motion direction and the exact optimum (degrees).",
+    )
+    an.add_argument(
+        "paths", nargs="*", type=Path, help="files or folders (default: bundled samples)"
+    )
+    an.add_argument("--json", action="store_true", help="print JSON instead of a table")
+    an.add_argument("--plot", type=Path, metavar="DIR", help="write sphere/clearance/feature PNGs")
+    an.add_argument(
+        "--min-clearance",
+        type=float,
+        default=30.0,
+        metavar="DEG",
+        help="clearance the 'auto' rule requires, and the flag threshold (default 30)",
+    )
+    an.add_argument("--up", choices=["y", "z"], help="world vertical of BVH files (default y)")
+    an.set_defaults(func=cmd_analyze)
+
+    fe = sub.add_parser(
+        "features",
+        help="write one .npz of direction-invariant features per clip",
+        description="Features per clip as .npz (arrays + metadata: direction, clearance, "
+        "conventions, source, version). Files are written atomically.",
+    )
+    fe.add_argument("paths", nargs="+", type=Path, help="files or folders")
+    fe.add_argument("--out", type=Path, required=True, metavar="DIR")
+    fe.add_argument(
+        "--direction",
+        default="auto",
+        help="'auto' (default), 'exact', a root axis ('x', '-z', ...) or 'x,y,z'",
+    )
+    fe.add_argument("--kind", default="dim", choices=["gf", "dif", "dim"])
+    fe.add_argument("--rotation", default="quat", choices=["quat", "6d"])
+    fe.add_argument("--up", choices=["y", "z"], help="world vertical of BVH files (default y)")
+    fe.set_defaults(func=cmd_features)
+    return parser
 
 
 def main(argv: Optional[List[str]] = None) -> int:
     """Entry point of the ``dirinv`` console script."""
-    parser = argparse.ArgumentParser(
-        prog="dirinv",
-        description=__doc__,
-        formatter_class=argparse.RawDescriptionHelpFormatter,
-    )
-    parser.add_argument("--version", action="version", version=f"dirinv {__version__}")
-    sub = parser.add_subparsers(dest="command", required=True)
-    an = sub.add_parser("analyze", help="clearance of the root axes of each clip")
-    an.add_argument("paths", nargs="*", type=Path, help="DeepMimic files (default: samples)")
-    an.add_argument("--json", action="store_true", help="print JSON instead of a table")
-    args = parser.parse_args(argv)
-    if args.command == "analyze":
-        return _analyze(args.paths or samples(), args.json)
-    return 2
+    args = build_parser().parse_args(argv)
+    if getattr(args, "direction", None) and "," in str(args.direction):
+        try:
+            args.direction = [float(c) for c in args.direction.split(",")]
+        except ValueError:
+            print(f"error: --direction {args.direction!r} is not 'x,y,z'", file=sys.stderr)
+            return 2
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        print(
+            "\ninterrupted; finished files are complete, no partial file was left", file=sys.stderr
+        )
+        return 130
 
 
 if __name__ == "__main__":
