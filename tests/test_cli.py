@@ -141,3 +141,13 @@ def test_progress_bar_draws_on_a_terminal(capsys):
         prog.step(name)
     err = capsys.readouterr().err
     assert "3/3" in err and "#" in err
+
+
+def test_motion_axis_names_and_search_results_as_direction():
+    m = dirinv.read_motion(dirinv.sample_path("backflip"))
+    res = dirinv.motion_direction(m)
+    assert np.array_equal(dirinv.clearance(m, res), dirinv.clearance(m, res.direction))
+    assert np.array_equal(dirinv.yaw_angle(m, "facing"), dirinv.yaw_angle(m, m.facing))
+    assert np.array_equal(dirinv.yaw_angle(m, "lateral"), dirinv.yaw_angle(m, m.lateral))
+    with pytest.raises(ValueError, match="names an axis of a Motion"):
+        dirinv.yaw_angle(m.root_quat, "facing")

@@ -8,7 +8,9 @@ Every function takes the conventions as keyword arguments:
   (w, x, y, z) like DeepMimic. Outputs keep the layout of the input.
 - ``direction``: a root axis name ("x", "y", "z", "-x", ...), any non-zero 3-vector in the
   root frame (normalised), or "auto" (the motion direction chosen for the clip by
-  :func:`dirinv.motion_direction`). "x" is the conventional facing direction.
+  :func:`dirinv.motion_direction`). "x" is the conventional facing direction. When ``quat``
+  is a :class:`dirinv.Motion`, "facing" and "lateral" name its rig's axes, and a
+  :class:`dirinv.MotionDirection` result may be passed as it is.
 
 Quaternions need not be unit: each is normalised. float32 and float64 are computed natively
 and returned in the input dtype; other numbers become float64. Any leading batch shape works,
@@ -61,6 +63,16 @@ def _resolve_direction(
         clip = source if source is not None else quat.reshape(-1, 4)
         res = motion_direction(clip, method="auto", up=up, scalar_first=scalar_first)
         return tuple(float(c) for c in res.direction)  # type: ignore[return-value]
+    if isinstance(direction, str) and direction.strip().lower() in ("facing", "lateral"):
+        key = direction.strip().lower()
+        if source is None:
+            raise ValueError(
+                f"`direction={direction!r}` names an axis of a Motion's rig; pass a Motion as "
+                "`quat`, or a root axis name / 3-vector."
+            )
+        return tuple(float(c) for c in getattr(source, key))  # type: ignore[return-value]
+    if hasattr(direction, "direction") and hasattr(direction, "clearance"):
+        direction = direction.direction  # a MotionDirection result
     return parse_direction(direction)
 
 
