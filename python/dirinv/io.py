@@ -46,6 +46,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
+from ._api import multiply
 from ._conventions import parse_direction, parse_up
 from .motion import Motion
 
@@ -443,21 +444,7 @@ def _attach_quat(theta: np.ndarray) -> np.ndarray:
     qx = np.array([math.sin(x), 0.0, 0.0, math.cos(x)])
     qy = np.array([0.0, math.sin(y), 0.0, math.cos(y)])
     qz = np.array([0.0, 0.0, math.sin(z), math.cos(z)])
-    return _qmul(_qmul(qz, qy), qx)
-
-
-def _qmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = np.moveaxis(a, -1, 0)
-    bx, by, bz, bw = np.moveaxis(b, -1, 0)
-    return np.stack(
-        [
-            aw * bx + ax * bw + ay * bz - az * by,
-            aw * by - ax * bz + ay * bw + az * bx,
-            aw * bz + ax * by - ay * bx + az * bw,
-            aw * bw - ax * bx - ay * by - az * bz,
-        ],
-        axis=-1,
-    )
+    return multiply(multiply(qz, qy), qx)
 
 
 def _json_row_line(text: str, row: int) -> int:
@@ -611,7 +598,7 @@ def read_deepmimic(
             local[:, j, 3] = np.cos(half)
             col += 1
         if j > 0 and np.any(attach[j] != 0.0):
-            local[:, j] = _qmul(_attach_quat(attach[j]), local[:, j])
+            local[:, j] = multiply(_attach_quat(attach[j]), local[:, j])
     durations = arr[:, 0]
     positive = durations[durations > 0]
     if positive.size == 0:
