@@ -40,8 +40,26 @@ __all__ = [
 # ----------------------------------------------------------------------------- helpers
 
 
+_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+_UP = ("y", "z")
+# Named directions, parsed once: the hot paths look them up instead of parsing each call.
+_AXIS_DIRECTIONS = {
+    name: parse_direction(name) for name in ("x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z")
+}
+
+
+def _floats(x: Any, name: str, last: int) -> np.ndarray:
+    """:func:`float_array` with a fast path for float32/float64 arrays of the right shape."""
+    if type(x) is np.ndarray and x.dtype in _FLOATS and x.ndim and x.shape[-1] == last:
+        return x
+    return float_array(x, name, last)
+
+
 def _quat_input(quat: Any, up: Any, scalar_first: bool) -> Tuple[np.ndarray, str, bool]:
     """Unwraps a :class:`dirinv.Motion` (its root orientations, its conventions)."""
+    if type(quat) is np.ndarray:  # fast path: an array, not a Motion
+        up = up if type(up) is str and up in _UP else parse_up(up)
+        return _floats(quat, "quat", 4), up, bool(scalar_first)
     root = getattr(quat, "root_quat", None)
     if root is not None and hasattr(quat, "joint_names"):
         return float_array(root, "quat", 4), parse_up(getattr(quat, "up", up)), False
@@ -49,12 +67,18 @@ def _quat_input(quat: Any, up: Any, scalar_first: bool) -> Tuple[np.ndarray, str
 
 
 def _motion_of(x: Any) -> Any:
+    if type(x) is np.ndarray:
+        return None
     return x if hasattr(x, "root_quat") and hasattr(x, "joint_names") else None
 
 
 def _resolve_direction(
     direction: Any, quat: np.ndarray, up: str, scalar_first: bool, source: Any = None
 ) -> Tuple[float, float, float]:
+    if type(direction) is str:
+        named = _AXIS_DIRECTIONS.get(direction)
+        if named is not None:
+            return named
     if isinstance(direction, str) and direction.strip().lower() == "auto":
         from .search import motion_direction  # local: search builds on this module
 
@@ -67,6 +91,10 @@ def _resolve_direction(
 def _check_out(out: Any, shape: Tuple[int, ...], dtype: np.dtype, name: str = "out") -> np.ndarray:
     if out is None:
         return np.empty(shape, dtype)
+    if type(out) is np.ndarray and out.shape == shape and out.dtype is dtype:
+        flags = out.flags  # fast path: the right array
+        if flags.c_contiguous and flags.writeable:
+            return out
     if not isinstance(out, np.ndarray):
         raise TypeError(f"`{name}` must be a NumPy array, got {type(out).__name__}.")
     if out.shape != shape:
@@ -102,18 +130,24 @@ class _Rows:
 
     def __exit__(self, exc_type, exc, tb) -> bool:
         if exc_type is not None and issubclass(exc_type, _core.RowError):
-            _msg, arg, row, kind = exc.args
-            mat, orig = self.shapes.get(arg, ((), ()))
-            where = _index_text(row, mat, orig)
-            if kind == "zero norm":
-                text = f"{arg}{where} has zero norm"
-            else:
-                text = f"{arg}{where} is not finite (NaN or infinity)"
-            raise ValueError(
-                f"{text}; every row of `{arg}` must be a finite, non-zero "
-                f"{'quaternion' if arg != 'vectors' else 'vector'}."
-            ) from None
+            _raise_row_error(exc, self.shapes)
         return False
+
+
+def _raise_row_error(exc: BaseException, shapes: dict) -> None:
+    """Rewrites a core row error in terms of the caller's arrays (what :class:`_Rows` does;
+    the hot paths call it from a plain ``except``, which costs nothing when nothing fails)."""
+    _msg, arg, row, kind = exc.args
+    mat, orig = shapes.get(arg, ((), ()))
+    where = _index_text(row, mat, orig)
+    if kind == "zero norm":
+        text = f"{arg}{where} has zero norm"
+    else:
+        text = f"{arg}{where} is not finite (NaN or infinity)"
+    raise ValueError(
+        f"{text}; every row of `{arg}` must be a finite, non-zero "
+        f"{'quaternion' if arg != 'vectors' else 'vector'}."
+    ) from None
 
 
 def _scalar_or_array(res: np.ndarray, out: Any) -> Any:
@@ -129,8 +163,10 @@ def _rows_call(fn, quat, direction, up, scalar_first, width, out):
     shape = batch + ((width,) if width else ())
     res = _check_out(out, shape, q.dtype)
     qc = np.ascontiguousarray(q)
-    with _Rows(quat=(batch, batch)):
+    try:
         fn(qc.reshape(-1), d, up, sf, res.reshape(-1))
+    except _core.RowError as e:
+        _raise_row_error(e, {"quat": (batch, batch)})
     return _scalar_or_array(res, out)
 
 
@@ -152,7 +188,14 @@ def _frames_plan(qbatch: Tuple[int, ...], vbatch: Tuple[int, ...]):
 
 
 def _frames_inputs(q: np.ndarray, v: np.ndarray, dtype: np.dtype):
-    full, qpad, split = _frames_plan(q.shape[:-1], v.shape[:-1])
+    qb, vb = q.shape[:-1], v.shape[:-1]
+    if len(qb) >= 2 and qb[-1] == 1 and qb[-2] != 1 and qb[:-1] == vb[:-1]:
+        # Fast path of the common case, quat (..., T, 1, 4) with vectors (..., T, J, 3): the
+        # plan below gives prefix (..., T) and k = J for it.
+        qq = np.ascontiguousarray(q.reshape(qb[:-1] + (4,)), dtype=dtype)
+        vv = np.ascontiguousarray(v, dtype=dtype)
+        return qq, vv, vb[-1], vb, qb[:-1]
+    full, qpad, split = _frames_plan(qb, vb)
     prefix = full[:split]
     k = math.prod(full[split:])
     qq = q.reshape(qpad[:split] + (4,))
@@ -438,13 +481,15 @@ def to_invariant(
     [1.0, 0.0, 0.0]
     """
     q, up, sf = _quat_input(quat, up, scalar_first)
-    v = float_array(vectors, "vectors", 3)
+    v = _floats(vectors, "vectors", 3)
     d = _resolve_direction(direction, q, up, sf, source=_motion_of(quat))
-    dtype = result_dtype(q, v)
+    dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
     qq, vv, k, full, prefix = _frames_inputs(q, v, dtype)
     res = _check_out(out, full + (3,), dtype)
-    with _Rows(quat=(prefix, q.shape[:-1]), vectors=(full, v.shape[:-1])):
+    try:
         _core.to_invariant(qq.reshape(-1), vv.reshape(-1), k, d, up, sf, res.reshape(-1))
+    except _core.RowError as e:
+        _raise_row_error(e, {"quat": (prefix, q.shape[:-1]), "vectors": (full, v.shape[:-1])})
     return res
 
 
@@ -486,7 +531,7 @@ def canonicalize_with_vectors(
     ([[0.0, 0.0, 0.0, 1.0]], [[[1.0, 0.0, 0.0]]])
     """
     q, up, sf = _quat_input(quat, up, scalar_first)
-    v = float_array(vectors, "vectors", 3)
+    v = _floats(vectors, "vectors", 3)
     d = _resolve_direction(direction, q, up, sf, source=_motion_of(quat))
     batch = q.shape[:-1]
     if v.ndim < 2 or v.shape[:-2] != batch:
@@ -494,7 +539,7 @@ def canonicalize_with_vectors(
             f"Expected `vectors` to have shape {batch + ('J', 3)} for `quat` of shape "
             f"{q.shape}, got {v.shape}."
         )
-    dtype = result_dtype(q, v)
+    dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
     k = v.shape[-2]
     if out is None:
         oq = np.empty(batch + (4,), dtype)
@@ -506,8 +551,10 @@ def canonicalize_with_vectors(
         ov = _check_out(out[1], v.shape, dtype, "out[1]")
     qc = np.ascontiguousarray(q, dtype=dtype)
     vc = np.ascontiguousarray(v, dtype=dtype)
-    with _Rows(quat=(batch, batch), vectors=(v.shape[:-1], v.shape[:-1])):
+    try:
         _core.canonicalize_with_vectors(
             qc.reshape(-1), vc.reshape(-1), k, d, up, sf, oq.reshape(-1), ov.reshape(-1)
         )
+    except _core.RowError as e:
+        _raise_row_error(e, {"quat": (batch, batch), "vectors": (v.shape[:-1], v.shape[:-1])})
     return oq, ov

@@ -336,11 +336,9 @@ pub fn canonicalize<T: Real>(
     conv: Conventions,
     out: &mut [T],
 ) -> Result<()> {
-    let d = dir.cast::<T>();
-    map_quat_rows(quat, out, 4, conv.scalar_first, |q, o| {
-        let (c, s, _, _) = yaw_cs(q, &d, conv.up);
-        store::<T>(yaw_quat_of(c, s, conv.up) * q, o, conv.scalar_first);
-    })
+    check_len("quat", quat.len(), 4 * (out.len() / 4))?;
+    check_len("out", out.len(), 4 * (quat.len() / 4))?;
+    yaw_frames(quat, &[], 0, dir, conv, Some(out), &mut [])
 }
 
 /// Clearance `arccos(|g(r) . up|)` in [0, pi/2] of each row, computed as
@@ -403,6 +401,51 @@ fn rename(e: Error, arg: &'static str) -> Error {
     }
 }
 
+/// Frames per block of the frame kernels: the yaws of a block are computed first (each
+/// frame an independent chain of square roots and divisions, so they overlap in the
+/// pipeline), then the block's vectors stream through with no dependency between rows.
+const BLOCK: usize = 32;
+
+/// `true` if every value of `xs` is finite. `x * 0` is 0 for a finite `x` and NaN for NaN
+/// or infinity; eight independent partial sums keep the loop short and vectorised.
+#[inline(always)]
+fn all_finite<T: Real>(xs: &[T]) -> bool {
+    let mut acc = [T::ZERO; 8];
+    let mut blocks = xs.chunks_exact(8);
+    for b in &mut blocks {
+        for i in 0..8 {
+            acc[i] = acc[i] + b[i] * T::ZERO;
+        }
+    }
+    let mut sum = T::ZERO;
+    for &x in blocks.remainder() {
+        sum = sum + x * T::ZERO;
+    }
+    for a in acc {
+        sum = sum + a;
+    }
+    sum == T::ZERO
+}
+
+/// The first frame in `first..first + n` whose quaternion or vectors are unusable.
+fn first_bad_frame<T: Real>(
+    quat: &[T],
+    vecs: &[T],
+    stride: usize,
+    first: usize,
+    n: usize,
+    sf: bool,
+) -> usize {
+    (first..first + n)
+        .find(|&r| {
+            load::<T>(&quat[4 * r..4 * r + 4], sf).is_err()
+                || !all_finite(&vecs[stride * r..stride * (r + 1)])
+        })
+        .unwrap_or(first)
+}
+
+/// Checks every frame, then applies `f(q, vector row, out row)`; block-wise finiteness
+/// checks keep the per-frame loop free of reductions.
 fn map_frames<T: Real, F>(
     quat: &[T],
     vecs: &[T],
@@ -424,25 +467,23 @@ where
     let stride = 3 * k;
     let bad = for_row_chunks(out, stride, 4 + 2 * stride, |r0, chunk| {
         let rows = chunk.len() / stride;
-        let qs = &quat[4 * r0..4 * (r0 + rows)];
-        let vs = &vecs[stride * r0..stride * (r0 + rows)];
-        for (i, ((qrow, vrow), orow)) in qs
-            .chunks_exact(4)
-            .zip(vs.chunks_exact(stride))
-            .zip(chunk.chunks_exact_mut(stride))
-            .enumerate()
-        {
-            let Ok(q) = load::<T>(qrow, sf) else {
-                return Some(r0 + i);
-            };
-            let mut acc = T::ZERO;
-            for v in vrow {
-                acc = acc + *v;
+        for b0 in (0..rows).step_by(BLOCK) {
+            let n = BLOCK.min(rows - b0);
+            let (first, last) = (r0 + b0, r0 + b0 + n);
+            if !all_finite(&vecs[stride * first..stride * last]) {
+                return Some(first_bad_frame(quat, vecs, stride, first, n, sf));
             }
-            if !acc.is_finite() {
-                return Some(r0 + i);
+            for (i, ((qrow, vrow), orow)) in quat[4 * first..4 * last]
+                .chunks_exact(4)
+                .zip(vecs[stride * first..stride * last].chunks_exact(stride))
+                .zip(chunk[stride * b0..stride * (b0 + n)].chunks_exact_mut(stride))
+                .enumerate()
+            {
+                let Ok(q) = load::<T>(qrow, sf) else {
+                    return Some(first + i);
+                };
+                f(q, vrow, orow);
             }
-            f(q, vrow, orow);
         }
         None
     });
@@ -472,6 +513,254 @@ pub fn rotate<T: Real>(
     })
 }
 
+/// Vectors per group of the row rotation (24 values: whole SIMD registers for f32 and f64).
+const GROUP: usize = 8;
+
+/// Rotates the vectors of one frame row `v` (x, y, z, x, y, z, ...) about +up by the angle
+/// with cosine `c` and sine `s` into `o`. Every value is written in the one shape
+/// `m * v[j] + n * v[partner(j)]` (partner: the other horizontal component, or itself), so
+/// the compiler packs a group of [`GROUP`] vectors into SIMD lanes; the values are exactly
+/// those of [`yaw_rotate`] (`1 * z + 0 * z == z`, `a + (-b) == a - b`, `+` commutes).
+#[inline(always)]
+fn yaw_rotate_row<T: Real, const Z: bool>(c: T, s: T, v: &[T], o: &mut [T]) {
+    let (one, zero, ns) = (T::ONE, T::ZERO, -s);
+    let mut vg = v.chunks_exact(3 * GROUP);
+    let mut og = o.chunks_exact_mut(3 * GROUP);
+    for (vb, ob) in (&mut vg).zip(&mut og) {
+        let (Ok(vb), Ok(ob)) = (
+            <&[T; 3 * GROUP]>::try_from(vb),
+            <&mut [T; 3 * GROUP]>::try_from(ob),
+        ) else {
+            continue; // unreachable: chunks_exact yields whole groups
+        };
+        for t in 0..GROUP {
+            let (x, y, z) = (vb[3 * t], vb[3 * t + 1], vb[3 * t + 2]);
+            if Z {
+                ob[3 * t] = c * x + ns * y;
+                ob[3 * t + 1] = c * y + s * x;
+                ob[3 * t + 2] = one * z + zero * z;
+            } else {
+                ob[3 * t] = c * x + s * z;
+                ob[3 * t + 1] = one * y + zero * y;
+                ob[3 * t + 2] = c * z + ns * x;
+            }
+        }
+    }
+    let up = if Z { Up::Z } else { Up::Y };
+    for (v, o) in vg
+        .remainder()
+        .chunks_exact(3)
+        .zip(og.into_remainder().chunks_exact_mut(3))
+    {
+        yaw_rotate(c, s, v, o, up);
+    }
+}
+
+/// Structure-of-arrays scratch of one block of frames: the quaternions (normalised, then
+/// overwritten by the canonical ones), the yaw as (cos, sin) and the squared norms.
+struct Block<T> {
+    x: [T; BLOCK],
+    y: [T; BLOCK],
+    z: [T; BLOCK],
+    w: [T; BLOCK],
+    c: [T; BLOCK],
+    s: [T; BLOCK],
+    n2: [T; BLOCK],
+}
+
+impl<T: Real> Block<T> {
+    fn new() -> Self {
+        Block {
+            x: [T::ZERO; BLOCK],
+            y: [T::ZERO; BLOCK],
+            z: [T::ZERO; BLOCK],
+            w: [T::ZERO; BLOCK],
+            c: [T::ONE; BLOCK],
+            s: [T::ZERO; BLOCK],
+            n2: [T::ONE; BLOCK],
+        }
+    }
+}
+
+/// Yaw and canonical quaternion of the `qrows.len() / 4` frames of one block, one frame per
+/// lane of a branch-free loop (so it vectorises across frames). Same arithmetic as
+/// [`load`], [`yaw_cs`] (glam's `mul_vec3`), [`half_angle`] and `g_y * q`. Returns `false`
+/// if some quaternion has zero norm or is not finite (the results are then garbage).
+#[inline(always)]
+fn yaw_block<T: Real, const Z: bool, const SF: bool>(
+    qrows: &[T],
+    d: &DirT<T>,
+    b: &mut Block<T>,
+) -> bool {
+    let n = qrows.len() / 4;
+    for (i, r) in qrows.chunks_exact(4).enumerate().take(BLOCK) {
+        let (x, y, z, w) = if SF {
+            (r[1], r[2], r[3], r[0])
+        } else {
+            (r[0], r[1], r[2], r[3])
+        };
+        b.x[i] = x;
+        b.y[i] = y;
+        b.z[i] = z;
+        b.w[i] = w;
+    }
+    let (zero, one, half) = (T::ZERO, T::ONE, T::HALF);
+    let two = one + one;
+    let [rx, ry, rz] = d.r;
+    let (ax, ay) = (d.ax, d.ay);
+    for i in 0..n.min(BLOCK) {
+        let (x, y, z, w) = (b.x[i], b.y[i], b.z[i], b.w[i]);
+        let n2 = x * x + y * y + z * z + w * w;
+        b.n2[i] = n2;
+        let inv = one / n2.sqrt();
+        let (x, y, z, w) = (x * inv, y * inv, z * inv, w * inv);
+        // r' = g(r), in the order of glam's mul_vec3.
+        let k0 = w * w - (x * x + y * y + z * z);
+        let dot2 = (rx * x + ry * y + rz * z) * two;
+        let w2 = w * two;
+        let px = (rx * k0 + x * dot2) + (y * rz - ry * z) * w2;
+        let py = (ry * k0 + y * dot2) + (z * rx - rz * x) * w2;
+        let pz = (rz * k0 + z * dot2) + (x * ry - rx * y) * w2;
+        let (hx, hy) = if Z { (px, py) } else { (px, -pz) };
+        let nb2 = hx * hx + hy * hy;
+        let inv_b = one / nb2.sqrt();
+        let (cb, sb) = (hx * inv_b, hy * inv_b);
+        let sing = nb2 == zero;
+        let (c, s) = (ax * cb + ay * sb, ay * cb - ax * sb);
+        let (c, s) = if sing { (one, zero) } else { (c, s) };
+        // half_angle, branch-free.
+        let pos = c >= zero;
+        let m = (half * (if pos { one + c } else { one - c })).sqrt();
+        let m = if !pos && s < zero { -m } else { m };
+        let o = s / (two * m);
+        let (wh, sh) = if pos { (m, o) } else { (o, m) };
+        // g_0 = g_y * q with g_y = (0, sh, 0, wh) (Y-up) or (0, 0, sh, wh) (Z-up).
+        let (gx, gy, gz, gw) = if Z {
+            (
+                wh * x - sh * y,
+                wh * y + sh * x,
+                wh * z + sh * w,
+                wh * w - sh * z,
+            )
+        } else {
+            (
+                wh * x + sh * z,
+                wh * y + sh * w,
+                wh * z - sh * x,
+                wh * w - sh * y,
+            )
+        };
+        b.x[i] = gx;
+        b.y[i] = gy;
+        b.z[i] = gz;
+        b.w[i] = gw;
+        b.c[i] = c;
+        b.s[i] = s;
+    }
+    // Finite and non-zero (`n2 * 0` is NaN for an infinite or NaN `n2`).
+    b.n2[..n.min(BLOCK)]
+        .iter()
+        .all(|&n2| n2 > zero && n2 * zero == zero)
+}
+
+/// The fused yaw kernel on one chunk of frames `r0..r0 + rows`: for each block of frames,
+/// the yaws (and, with `oq`, the canonical quaternions) first, then the `k` vectors of each
+/// frame rotated by them into `ov`. `Z` and `SF` fix the conventions at compile time.
+/// Returns the first unusable frame.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    r0: usize,
+    rows: usize,
+    mut oq: Option<&mut [T]>,
+    ov: &mut [T],
+) -> Option<usize> {
+    let stride = 3 * k;
+    let mut b = Block::<T>::new();
+    for b0 in (0..rows).step_by(BLOCK) {
+        let n = BLOCK.min(rows - b0);
+        let (first, last) = (r0 + b0, r0 + b0 + n);
+        let vblk = &vecs[stride * first..stride * last];
+        if !all_finite(vblk) || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
+            return Some(first_bad_frame(quat, vecs, stride, first, n, SF));
+        }
+        if let Some(oq) = oq.as_deref_mut() {
+            let orows = &mut oq[4 * b0..4 * (b0 + n)];
+            for (i, o) in orows.chunks_exact_mut(4).enumerate().take(BLOCK) {
+                let (x, y, z, w) = (b.x[i], b.y[i], b.z[i], b.w[i]);
+                if SF {
+                    o.copy_from_slice(&[w, x, y, z]);
+                } else {
+                    o.copy_from_slice(&[x, y, z, w]);
+                }
+            }
+        }
+        if k == 0 {
+            continue;
+        }
+        let oblk = &mut ov[stride * b0..stride * (b0 + n)];
+        for ((vrow, orow), (&c, &s)) in vblk
+            .chunks_exact(stride)
+            .zip(oblk.chunks_exact_mut(stride))
+            .zip(b.c.iter().zip(b.s.iter()))
+        {
+            yaw_rotate_row::<T, Z>(c, s, vrow, orow);
+        }
+    }
+    None
+}
+
+/// Runs [`yaw_frames_chunk`] over all frames in parallel, conventions fixed at compile time.
+fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+) -> Option<usize> {
+    let stride = 3 * k;
+    let work = 8 + 2 * stride;
+    match oq {
+        Some(oq) if k == 0 => for_row_chunks(oq, 4, work, |r0, a| {
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, 0, d, r0, a.len() / 4, Some(a), &mut [])
+        }),
+        Some(oq) => for_row_chunks2(oq, 4, ov, stride, work, |r0, a, b| {
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, a.len() / 4, Some(a), b)
+        }),
+        None => for_row_chunks(ov, stride, work, |r0, b| {
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, b.len() / stride, None, b)
+        }),
+    }
+}
+
+/// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).
+fn yaw_frames<T: Real>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    dir: &Direction,
+    conv: Conventions,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+) -> Result<()> {
+    let d = dir.cast::<T>();
+    let bad = match (conv.up, conv.scalar_first) {
+        (Up::Y, false) => yaw_frames_par::<T, false, false>(quat, vecs, k, &d, oq, ov),
+        (Up::Y, true) => yaw_frames_par::<T, false, true>(quat, vecs, k, &d, oq, ov),
+        (Up::Z, false) => yaw_frames_par::<T, true, false>(quat, vecs, k, &d, oq, ov),
+        (Up::Z, true) => yaw_frames_par::<T, true, true>(quat, vecs, k, &d, oq, ov),
+    };
+    match bad {
+        None => Ok(()),
+        Some(frame) => Err(frame_error(quat, vecs, k, frame, conv.scalar_first)),
+    }
+}
+
 /// Rotates, for each frame `t`, its `k` vectors by `g_y` of `quat[t]`: one fused pass.
 ///
 /// # Errors
@@ -484,13 +773,14 @@ pub fn to_invariant<T: Real>(
     conv: Conventions,
     out: &mut [T],
 ) -> Result<()> {
-    let d = dir.cast::<T>();
-    map_frames(quat, vecs, k, conv.scalar_first, out, |q, vrow, orow| {
-        let (c, s, _, _) = yaw_cs(q, &d, conv.up);
-        for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
-            yaw_rotate(c, s, v, o, conv.up);
-        }
-    })
+    let frames = quat.len() / 4;
+    check_len("quat", quat.len(), 4 * frames)?;
+    check_len("vectors", vecs.len(), 3 * k * frames)?;
+    check_len("out", out.len(), 3 * k * frames)?;
+    if k == 0 {
+        return Ok(());
+    }
+    yaw_frames(quat, vecs, k, dir, conv, None, out)
 }
 
 /// Fused `canonicalize` + `to_invariant`: for each frame, the yaw-free root quaternion into
@@ -512,48 +802,7 @@ pub fn canonicalize_with_vectors<T: Real>(
     check_len("vectors", vecs.len(), 3 * k * frames)?;
     check_len("out quat", out_quat.len(), 4 * frames)?;
     check_len("out vectors", out_vecs.len(), 3 * k * frames)?;
-    let d = dir.cast::<T>();
-    let sf = conv.scalar_first;
-    let stride = 3 * k;
-    let bad = for_row_chunks2(
-        out_quat,
-        4,
-        out_vecs,
-        stride,
-        8 + 2 * stride,
-        |r0, oq, ov| {
-            let rows = oq.len() / 4;
-            for i in 0..rows {
-                let r = r0 + i;
-                let Ok(q) = load::<T>(&quat[4 * r..4 * r + 4], sf) else {
-                    return Some(r);
-                };
-                let vrow = &vecs[stride * r..stride * (r + 1)];
-                let mut acc = T::ZERO;
-                for v in vrow {
-                    acc = acc + *v;
-                }
-                if !acc.is_finite() {
-                    return Some(r);
-                }
-                let (c, s, _, _) = yaw_cs(q, &d, conv.up);
-                store::<T>(
-                    yaw_quat_of(c, s, conv.up) * q,
-                    &mut oq[4 * i..4 * i + 4],
-                    sf,
-                );
-                let orow = &mut ov[stride * i..stride * (i + 1)];
-                for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
-                    yaw_rotate(c, s, v, o, conv.up);
-                }
-            }
-            None
-        },
-    );
-    match bad {
-        None => Ok(()),
-        Some(frame) => Err(frame_error(quat, vecs, k, frame, sf)),
-    }
+    yaw_frames(quat, vecs, k, dir, conv, Some(out_quat), out_vecs)
 }
 
 #[cfg(test)]
@@ -647,6 +896,92 @@ mod tests {
             for i in 0..3 {
                 assert!((v0[i] - v1[i]).abs() < 1e-12);
             }
+        }
+    }
+
+    /// Pseudo-random test data without extra dependencies.
+    fn noise(n: usize, seed: u64) -> Vec<f64> {
+        let mut state = seed | 1;
+        (0..n)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    #[test]
+    fn block_kernels_match_the_per_frame_formulas() {
+        // Odd sizes around the block (32) and group (8 vectors) boundaries, every convention.
+        for (frames, k) in [(1, 1), (31, 8), (33, 7), (100, 24), (65, 9)] {
+            let quat = noise(4 * frames, 7 + frames as u64);
+            let vecs = noise(3 * k * frames, 11 + k as u64);
+            for (up, sf, r) in [
+                (Up::Y, false, [1.0, 0.0, 0.0]),
+                (Up::Y, true, [0.2, 0.3, -0.9]),
+                (Up::Z, false, [1.0, 0.0, 0.0]),
+                (Up::Z, true, [0.0, -1.0, 0.1]),
+            ] {
+                let conv = Conventions {
+                    up,
+                    scalar_first: sf,
+                };
+                let d = Direction::new(r, up).unwrap();
+                let mut gy = vec![0.0; 4 * frames];
+                yaw_quat(&quat, &d, conv, &mut gy).unwrap();
+                let mut want_q = vec![0.0; 4 * frames];
+                multiply(&gy, &quat, sf, &mut want_q).unwrap();
+                let mut want_v = vec![0.0; 3 * k * frames];
+                rotate(&gy, &vecs, k, sf, &mut want_v).unwrap();
+                let (mut oq, mut ov) = (vec![0.0; 4 * frames], vec![0.0; 3 * k * frames]);
+                canonicalize_with_vectors(&quat, &vecs, k, &d, conv, &mut oq, &mut ov).unwrap();
+                let mut cq = vec![0.0; 4 * frames];
+                canonicalize(&quat, &d, conv, &mut cq).unwrap();
+                let mut tv = vec![0.0; 3 * k * frames];
+                to_invariant(&quat, &vecs, k, &d, conv, &mut tv).unwrap();
+                assert_eq!(oq, cq);
+                assert_eq!(ov, tv);
+                for (a, b) in oq.iter().zip(&want_q).chain(ov.iter().zip(&want_v)) {
+                    assert!((a - b).abs() < 1e-14, "{a} vs {b} ({up:?}, sf {sf})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fused_kernels_report_the_first_bad_frame() {
+        let (frames, k) = (100, 5);
+        let d = Direction::new([1.0, 0.0, 0.0], Up::Y).unwrap();
+        let cases: [(Option<usize>, Option<usize>, &str); 4] = [
+            (Some(40), None, "quat[40] has zero norm"),
+            (
+                None,
+                Some(33),
+                "vectors[167] is not finite (NaN or infinity)",
+            ),
+            (
+                Some(35),
+                Some(34),
+                "vectors[172] is not finite (NaN or infinity)",
+            ),
+            (Some(34), Some(35), "quat[34] has zero norm"),
+        ];
+        for (bad_q, bad_v, msg) in cases {
+            let mut quat = noise(4 * frames, 3);
+            let mut vecs = noise(3 * k * frames, 5);
+            if let Some(f) = bad_q {
+                quat[4 * f..4 * f + 4].fill(0.0);
+            }
+            if let Some(f) = bad_v {
+                vecs[3 * (k * f + 2) + 1] = f64::INFINITY;
+            }
+            let (mut oq, mut ov) = (vec![0.0; 4 * frames], vec![0.0; 3 * k * frames]);
+            let e = canonicalize_with_vectors(&quat, &vecs, k, &d, Y, &mut oq, &mut ov);
+            assert_eq!(e.unwrap_err().to_string(), msg);
+            let e = to_invariant(&quat, &vecs, k, &d, Y, &mut ov);
+            assert_eq!(e.unwrap_err().to_string(), msg);
         }
     }
 }

@@ -1,0 +1,612 @@
+"""dirinv's benchmark harness: one command, one process, one run.
+
+    python benches/bench.py [--quick] [--json out.json]
+
+What it measures, in this order, all in the same process:
+
+1. This machine's memcpy bandwidth: ``np.copyto`` of a large float64 array (one thread),
+   counted as bytes read + bytes written, the same way as every GB/s figure below.
+2. (a) The preprocessing step of most pipelines: root quaternions (T, 4) -> yaw-free root
+   quaternions, and 24 root-relative joint vectors per frame (T, 24, 3) -> direction-invariant
+   vectors, float32 and float64, T = 1e3, 1e4, 1e5, 1e6 (``--quick``: up to 1e5). Z-up,
+   (x, y, z, w) quaternions, facing direction +X: the IsaacGym / MimicKit convention, so the
+   PyTorch peer is their code as written. Implementations:
+
+   - ``dirinv out=``: ``dirinv.canonicalize_with_vectors(q, v, up="z", out=(oq, ov))`` into
+     preallocated arrays; ``dirinv fresh``: the same call allocating its outputs;
+     ``dirinv 2-call``: ``canonicalize(q)`` + ``to_invariant(q[:, None], v)`` (fresh outputs).
+   - ``numpy``: a tight NumPy closed form of the same math written for speed (not
+     :mod:`dirinv.reference`, which is written for reading): normalise, cos/sin of the yaw from
+     the horizontal part of g(+X), half-angle without trigonometry, g_y * g, and the vectors
+     rotated in place into one preallocated output; one thread.
+   - ``scipy``: ``scipy.spatial.transform.Rotation`` as users write it (``from_quat``,
+     ``apply`` to +X, ``arctan2``, ``from_rotvec``, ``*``, ``as_matrix`` and one batched
+     ``matmul`` for the vectors); computes in float64 whatever the input dtype.
+   - ``torch``: PyTorch CPU, IsaacGym's ``calc_heading_quat_inv`` + ``quat_mul`` +
+     ``quat_rotate`` (torch_jit_utils, also MimicKit's torch_util), the heading quaternion
+     repeated over the joints as in
+     their observation code, run eagerly (see `_torch_fns`). Only when torch is importable (it
+     is not a dependency of dirinv).
+
+   Each time is the best of several runs. GB/s = (bytes of inputs + bytes of outputs) / time;
+   "x out=" / "x fresh" = how many times faster dirinv (out= / fresh) is than that row.
+   All implementations are checked against each other first (max abs difference).
+3. Per-call overhead: T = 1 and T = 1e3 through the public API and through the raw binding.
+4. Peak memory of one ``canonicalize_with_vectors`` call on a 1e7-frame float32 batch
+   (``--quick``: 1e6), from the kernel's peak-RSS counter (reset through /proc/self/clear_refs)
+   and tracemalloc: it should be the outputs plus a little.
+5. The motion-direction search (benches/bench_search.py) and BVH parsing
+   (benches/bench_bvh.py) benches, each ``run(quick) -> list[dict]``, when present.
+
+``--quick`` (CI smoke test) finishes in well under a minute. ``--json PATH`` writes every
+number. Threads: dirinv uses all cores (``dirinv.get_num_threads()``), torch its default,
+NumPy and scipy one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import importlib
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import time
+import tracemalloc
+from pathlib import Path
+from typing import Any, Callable, Dict, List, Optional
+
+import dirinv
+import numpy as np
+from dirinv import _core
+
+JOINTS = 24
+HERE = Path(__file__).resolve().parent
+
+
+# ----------------------------------------------------------------------------- timing
+
+
+def best_time(
+    fn: Callable[[], Any], min_time: float, min_reps: int = 3, max_reps: int = 200, warmup: int = 1
+) -> float:
+    """Best wall time of `fn` over at least `min_reps` runs and `min_time` seconds, after
+    `warmup` untimed runs."""
+    for _ in range(warmup):
+        fn()
+    best = float("inf")
+    spent = 0.0
+    reps = 0
+    while reps < min_reps or (spent < min_time and reps < max_reps):
+        t0 = time.perf_counter()
+        fn()
+        dt = time.perf_counter() - t0
+        best = min(best, dt)
+        spent += dt
+        reps += 1
+    return best
+
+
+def machine() -> Dict[str, Any]:
+    model = platform.processor() or "unknown"
+    try:
+        out = subprocess.run(["lscpu"], capture_output=True, text=True, check=False).stdout
+        for line in out.splitlines():
+            if line.startswith("Model name:"):
+                model = line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    info = {
+        "date": datetime.datetime.now(datetime.timezone.utc).strftime("%Y-%m-%d %H:%M UTC"),
+        "cpu": model,
+        "cores": os.cpu_count(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "dirinv": dirinv.__version__,
+        "dirinv_threads": dirinv.get_num_threads(),
+    }
+    try:
+        import scipy
+
+        info["scipy"] = scipy.__version__
+    except ImportError:
+        info["scipy"] = None
+    torch = _torch()
+    info["torch"] = torch.__version__ if torch is not None else None
+    if torch is not None:
+        info["torch_threads"] = torch.get_num_threads()
+    return info
+
+
+def memcpy_gbs(nbytes: int, min_time: float) -> float:
+    """np.copyto bandwidth in GB/s, counting bytes read + bytes written."""
+    a = np.ones(nbytes // 8)
+    b = np.empty_like(a)
+    t = best_time(lambda: np.copyto(b, a), min_time, min_reps=5)
+    return 2 * a.nbytes / t / 1e9
+
+
+# ----------------------------------------------------------------------------- peers
+
+
+def numpy_closed_form(q: np.ndarray, v: np.ndarray):
+    """Z-up, direction +X, (x, y, z, w): the math of dirinv in tight NumPy, fresh outputs."""
+    q = q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
+    x, y, z, w = q.T
+    # Horizontal part of g(+X): first column of the rotation matrix, (r'_x, r'_y).
+    hx = 1 - 2 * (y * y + z * z)
+    hy = 2 * (x * y + w * z)
+    n = np.hypot(hx, hy)
+    ok = n > 0
+    inv = np.divide(1, n, out=np.zeros_like(n), where=ok)
+    c = np.where(ok, hx * inv, 1)  # theta = -heading(r')
+    s = -hy * inv
+    wh = np.sqrt(np.maximum(0.5 * (1 + c), 0))
+    sh = np.copysign(np.sqrt(np.maximum(0.5 * (1 - c), 0)), s)
+    g0 = np.stack([wh * x - sh * y, wh * y + sh * x, wh * z + sh * w, wh * w - sh * z], axis=-1)
+    out = np.empty_like(v)
+    c = c[:, None]
+    s = s[:, None]
+    vx, vy = v[..., 0], v[..., 1]
+    np.multiply(c, vx, out=out[..., 0])
+    out[..., 0] -= s * vy
+    np.multiply(s, vx, out=out[..., 1])
+    out[..., 1] += c * vy
+    out[..., 2] = v[..., 2]
+    return g0, out
+
+
+def scipy_rotation(q: np.ndarray, v: np.ndarray):
+    from scipy.spatial.transform import Rotation
+
+    r = Rotation.from_quat(q)
+    fwd = r.apply([1.0, 0.0, 0.0])
+    theta = -np.arctan2(fwd[:, 1], fwd[:, 0])
+    gy = Rotation.from_rotvec(theta[:, None] * np.array([0.0, 0.0, 1.0]))
+    g0 = (gy * r).as_quat()
+    m = gy.as_matrix()
+    return g0, np.matmul(v, m.transpose(0, 2, 1))
+
+
+_TORCH: Any = False
+
+
+def _torch():
+    global _TORCH
+    if _TORCH is False:
+        try:
+            import torch
+
+            _TORCH = torch
+        except Exception:  # noqa: BLE001 - any import failure means "no torch"
+            _TORCH = None
+    return _TORCH
+
+
+_TORCH_FNS: Optional[Dict[str, Any]] = None
+
+
+def _torch_fns() -> Dict[str, Any]:
+    """IsaacGym's torch_jit_utils heading code (MimicKit's torch_util has the same)."""
+    global _TORCH_FNS
+    if _TORCH_FNS is not None:
+        return _TORCH_FNS
+    torch = _torch()
+
+    def quat_mul(a, b):
+        shape = a.shape
+        a = a.reshape(-1, 4)
+        b = b.reshape(-1, 4)
+        x1, y1, z1, w1 = a[:, 0], a[:, 1], a[:, 2], a[:, 3]
+        x2, y2, z2, w2 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
+        ww = (z1 + x1) * (x2 + y2)
+        yy = (w1 - y1) * (w2 + z2)
+        zz = (w1 + y1) * (w2 - z2)
+        xx = ww + yy + zz
+        qq = 0.5 * (xx + (z1 - x1) * (x2 - y2))
+        w = qq - ww + (z1 - y1) * (y2 - z2)
+        x = qq - xx + (x1 + w1) * (x2 + w2)
+        y = qq - yy + (w1 - x1) * (y2 + z2)
+        z = qq - zz + (z1 + y1) * (w2 - x2)
+        return torch.stack([x, y, z, w], dim=-1).view(shape)
+
+    def quat_rotate(q, v):
+        shape = q.shape
+        q_w = q[:, -1]
+        q_vec = q[:, :3]
+        a = v * (2.0 * q_w**2 - 1.0).unsqueeze(-1)
+        b = torch.cross(q_vec, v, dim=-1) * q_w.unsqueeze(-1) * 2.0
+        c = q_vec * torch.bmm(q_vec.view(shape[0], 1, 3), v.view(shape[0], 3, 1)).squeeze(-1) * 2.0
+        return a + b + c
+
+    def normalize(x, eps: float = 1e-9):
+        return x / x.norm(p=2, dim=-1).clamp(min=eps, max=None).unsqueeze(-1)
+
+    def quat_from_angle_axis(angle, axis):
+        theta = (angle / 2).unsqueeze(-1)
+        xyz = normalize(axis) * theta.sin()
+        w = theta.cos()
+        return normalize(torch.cat([xyz, w], dim=-1))
+
+    def calc_heading_quat_inv(q):
+        ref_dir = torch.zeros_like(q[..., 0:3])
+        ref_dir[..., 0] = 1
+        rot_dir = quat_rotate(q, ref_dir)
+        heading = torch.atan2(rot_dir[..., 1], rot_dir[..., 0])
+        axis = torch.zeros_like(q[..., 0:3])
+        axis[..., 2] = 1
+        return quat_from_angle_axis(-heading, axis)
+
+    def observe(root_rot, local_body_pos):
+        heading_rot = calc_heading_quat_inv(root_rot)
+        root_rot_obs = quat_mul(heading_rot, root_rot)
+        t, j = local_body_pos.shape[0], local_body_pos.shape[1]
+        flat_heading = heading_rot.unsqueeze(-2).repeat((1, j, 1)).view(t * j, 4)
+        flat_pos = local_body_pos.reshape(t * j, 3)
+        local = quat_rotate(flat_heading, flat_pos).view(t, j, 3)
+        return root_rot_obs, local
+
+    # Eager: the TorchScript versions (IsaacGym decorates these with torch.jit.script) spend
+    # tens of ms per call re-profiling for many calls after each new shape, which would
+    # measure the JIT, not the math. Set DIRINV_BENCH_TORCH_JIT=1 to script them anyway.
+    fns = {"observe": observe, "scripted": False}
+    if os.environ.get("DIRINV_BENCH_TORCH_JIT") == "1":
+        import warnings
+
+        warnings.filterwarnings("ignore", category=FutureWarning, module="torch")
+        fns["observe"] = torch.jit.script(observe)
+        fns["scripted"] = True
+    _TORCH_FNS = fns
+    return fns
+
+
+def torch_isaacgym(q: np.ndarray, v: np.ndarray):
+    torch = _torch()
+    observe = _torch_fns()["observe"]
+    with torch.no_grad():
+        g0, out = observe(torch.from_numpy(q), torch.from_numpy(v))
+    return g0.numpy(), out.numpy()
+
+
+# ----------------------------------------------------------------------------- workload (a)
+
+
+def inputs(frames: int, dtype, seed: int = 0):
+    rng = np.random.default_rng(seed)
+    q = rng.normal(size=(frames, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    v = rng.normal(size=(frames, JOINTS, 3))
+    return q.astype(dtype), v.astype(dtype)
+
+
+def check_agreement(notes: List[str]) -> Dict[str, float]:
+    """Max abs difference of every implementation against dirinv (f64, 1000 frames)."""
+    q, v = inputs(1000, np.float64, seed=1)
+    g_ref, v_ref = dirinv.canonicalize_with_vectors(q, v, up="z")
+    res = {}
+    impls = {"numpy": numpy_closed_form, "scipy": scipy_rotation}
+    if _torch() is not None:
+        impls["torch"] = torch_isaacgym
+    c1 = dirinv.canonicalize(q, up="z")
+    v1 = dirinv.to_invariant(q[:, None], v, up="z")
+    res["dirinv 2-call"] = float(max(np.abs(c1 - g_ref).max(), np.abs(v1 - v_ref).max()))
+    for name, fn in impls.items():
+        g, vv = fn(q, v)
+        sign = np.sign(np.sum(g * g_ref, axis=1, keepdims=True))  # q ~ -q
+        res[name] = float(max(np.abs(g * sign - g_ref).max(), np.abs(vv - v_ref).max()))
+    bad = {k: d for k, d in res.items() if d > 1e-6}
+    if bad:
+        notes.append(f"WARNING: implementations disagree with dirinv: {bad}")
+    return res
+
+
+def _case_a(dtype, frames: int, min_time: float, gbs_memcpy: float) -> List[dict]:
+    """Times every implementation of (a) on one dtype and batch size."""
+    q, v = inputs(frames, dtype)
+    oq, ov = np.empty_like(q), np.empty_like(v)
+    qz = q[:, None]
+    nbytes = 2 * (q.nbytes + v.nbytes)
+    big = frames >= 1_000_000
+    impls: Dict[str, Callable[[], Any]] = {
+        "dirinv out=": lambda: dirinv.canonicalize_with_vectors(q, v, up="z", out=(oq, ov)),
+        "dirinv fresh": lambda: dirinv.canonicalize_with_vectors(q, v, up="z"),
+        "dirinv 2-call": lambda: (
+            dirinv.canonicalize(q, up="z"),
+            dirinv.to_invariant(qz, v, up="z"),
+        ),
+        "numpy": lambda: numpy_closed_form(q, v),
+        "scipy": lambda: scipy_rotation(q, v),
+    }
+    if _torch() is not None:
+        impls["torch"] = lambda: torch_isaacgym(q, v)
+    times = {}
+    for name, fn in impls.items():
+        peer = not name.startswith("dirinv")
+        # torch.jit's profiling executor specialises on the first calls of a shape.
+        warm = 3 if name == "torch" else (0 if (big and peer) else 1)
+        times[name] = best_time(fn, min_time, min_reps=2 if (big and peer) else 3, warmup=warm)
+    return [
+        {
+            "dtype": np.dtype(dtype).name,
+            "frames": frames,
+            "impl": name,
+            "seconds": t,
+            "frames_per_s": frames / t,
+            "gb_per_s": nbytes / t / 1e9,
+            "of_memcpy": nbytes / t / 1e9 / gbs_memcpy,
+            "x_out": t / times["dirinv out="],
+            "x_fresh": t / times["dirinv fresh"],
+        }
+        for name, t in times.items()
+    ]
+
+
+def workload_a(sizes, min_time: float, gbs_memcpy: float, notes: List[str]) -> List[dict]:
+    rows = []
+    for dtype in (np.float64, np.float32):
+        for frames in sizes:
+            rows += _case_a(dtype, frames, min_time, gbs_memcpy)
+    if _torch() is None:
+        notes.append(
+            "torch is not importable here: the PyTorch (IsaacGym/MimicKit) peer is skipped."
+        )
+    return rows
+
+
+def _per_call(frames: int, min_time: float, calls: int = 200) -> Dict[str, float]:
+    q, v = inputs(frames, np.float64)
+    oq, ov = np.empty_like(q), np.empty_like(v)
+    fq, fv, foq, fov = q.reshape(-1), v.reshape(-1), oq.reshape(-1), ov.reshape(-1)
+    d = (1.0, 0.0, 0.0)
+    cases = {
+        "out=": lambda: dirinv.canonicalize_with_vectors(q, v, up="z", out=(oq, ov)),
+        "fresh": lambda: dirinv.canonicalize_with_vectors(q, v, up="z"),
+        "raw binding": lambda: _core.canonicalize_with_vectors(
+            fq, fv, JOINTS, d, "z", False, foq, fov
+        ),
+    }
+    res = {}
+    for name, fn in cases.items():
+
+        def many(fn=fn):
+            for _ in range(calls):
+                fn()
+
+        res[f"T={frames} {name} us"] = best_time(many, min_time) / calls * 1e6
+    return res
+
+
+def overhead(min_time: float) -> Dict[str, float]:
+    """Microseconds per call at 1 and 1000 frames: public API (out= / fresh) and raw binding."""
+    return {**_per_call(1, min_time), **_per_call(1000, min_time)}
+
+
+# ----------------------------------------------------------------------------- memory
+
+
+def _rss_kib(field: str) -> Optional[int]:
+    try:
+        with open("/proc/self/status") as f:
+            for line in f:
+                if line.startswith(field + ":"):
+                    return int(line.split()[1])
+    except OSError:
+        return None
+    return None
+
+
+def peak_memory(frames: int) -> Dict[str, Any]:
+    q, v = inputs(1000, np.float32)
+    q = np.resize(q, (frames, 4))  # inputs built in place, then touched
+    v = np.resize(v, (frames, JOINTS, 3))
+    res: Dict[str, Any] = {
+        "frames": frames,
+        "dtype": "float32",
+        "inputs_gb": (q.nbytes + v.nbytes) / 1e9,
+        "outputs_gb": (q.nbytes + v.nbytes) / 1e9,
+    }
+    reset = False
+    try:
+        with open("/proc/self/clear_refs", "w") as f:
+            f.write("5")  # reset the peak-RSS counter (VmHWM)
+        reset = True
+    except OSError:
+        pass
+    base_rss = _rss_kib("VmRSS")
+    base_max = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    tracemalloc.start()
+    t0 = time.perf_counter()
+    oq, ov = dirinv.canonicalize_with_vectors(q, v, up="z")
+    res["seconds"] = time.perf_counter() - t0
+    _, traced_peak = tracemalloc.get_traced_memory()
+    tracemalloc.stop()
+    hwm = _rss_kib("VmHWM")
+    res["tracemalloc_peak_gb"] = traced_peak / 1e9
+    if reset and hwm is not None and base_rss is not None:
+        res["peak_rss_delta_gb"] = (hwm - base_rss) * 1024 / 1e9
+        res["method"] = "VmHWM after clear_refs reset, minus VmRSS before the call"
+    else:
+        now_max = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        res["peak_rss_delta_gb"] = (now_max - base_max) * 1024 / 1e9
+        res["method"] = "ru_maxrss delta (a lower bound if an earlier peak was higher)"
+    res["extra_over_outputs_mb"] = (res["peak_rss_delta_gb"] - res["outputs_gb"]) * 1e3
+    del oq, ov
+    return res
+
+
+# ----------------------------------------------------------------------------- other benches
+
+
+def other_bench(module: str, quick: bool, notes: List[str]) -> Optional[List[dict]]:
+    if not (HERE / f"{module}.py").exists():
+        notes.append(f"benches/{module}.py is not present on this branch: skipped.")
+        return None
+    sys.path.insert(0, str(HERE))
+    try:
+        mod = importlib.import_module(module)
+        return list(mod.run(quick))
+    except Exception as e:  # noqa: BLE001 - report, keep the rest of the run
+        notes.append(f"benches/{module}.py failed: {type(e).__name__}: {e}")
+        return None
+    finally:
+        sys.path.remove(str(HERE))
+
+
+# ----------------------------------------------------------------------------- printing
+
+
+def fmt_time(t: float) -> str:
+    if t < 1e-3:
+        return f"{t * 1e6:8.1f} us"
+    if t < 1:
+        return f"{t * 1e3:8.2f} ms"
+    return f"{t:8.3f} s "
+
+
+def print_rows(rows: List[dict]) -> None:
+    if not rows:
+        return
+    keys: List[str] = []
+    for r in rows:
+        for k in r:
+            if k not in keys:
+                keys.append(k)
+
+    def cell(x: Any) -> str:
+        if isinstance(x, float):
+            return f"{x:.4g}"
+        return str(x)
+
+    table = [[cell(r.get(k, "")) for k in keys] for r in rows]
+    widths = [max(len(k), *(len(t[i]) for t in table)) for i, k in enumerate(keys)]
+    print("  " + "  ".join(k.ljust(w) for k, w in zip(keys, widths)))
+    for t in table:
+        print("  " + "  ".join(c.ljust(w) for c, w in zip(t, widths)))
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="CI smoke test (< 60 s)")
+    ap.add_argument("--json", type=Path, help="write every number to this JSON file")
+    args = ap.parse_args(argv)
+    quick = args.quick
+    start = time.perf_counter()
+    notes: List[str] = []
+
+    info = machine()
+    print(f"dirinv {info['dirinv']} benchmarks, {info['date']}")
+    print(
+        f"machine: {info['cpu']}, {info['cores']} cores; dirinv threads {info['dirinv_threads']}; "
+        f"numpy {info['numpy']}, scipy {info['scipy']}, torch {info['torch']}"
+    )
+
+    gbs = memcpy_gbs((512 if quick else 1024) << 20, 0.2 if quick else 1.0)
+    print(f"memcpy (np.copyto, 1 thread, read + write): {gbs:.1f} GB/s\n")
+
+    agree = check_agreement(notes)
+    print(
+        "agreement with dirinv (max abs diff, f64, 1000 frames, q ~ -q): "
+        + ", ".join(f"{k} {d:.1e}" for k, d in agree.items())
+    )
+
+    sizes = [1_000, 10_000, 100_000] if quick else [1_000, 10_000, 100_000, 1_000_000]
+    rows = workload_a(sizes, 0.05 if quick else 0.5, gbs, notes)
+    print(
+        "\n(a) canonicalize + to_invariant, root + 24 joint vectors, Z-up (x,y,z,w); "
+        "GB/s = bytes in + out; x out= / x fresh = times slower than dirinv out= / fresh"
+    )
+    print(
+        f"  {'dtype':7} {'frames':>9} {'impl':14} {'time':>11} {'Mframes/s':>10} "
+        f"{'GB/s':>6} {'%memcpy':>8} {'x out=':>8} {'x fresh':>8}"
+    )
+    for r in rows:
+        print(
+            f"  {r['dtype']:7} {r['frames']:>9} {r['impl']:14} {fmt_time(r['seconds']):>11} "
+            f"{r['frames_per_s'] / 1e6:10.2f} {r['gb_per_s']:6.2f} {100 * r['of_memcpy']:7.0f}% "
+            f"{r['x_out']:8.2f} {r['x_fresh']:8.2f}"
+        )
+    ratio = {}
+    for impl in ("dirinv out=", "dirinv fresh"):
+        for frames in sizes:
+            f64 = next(
+                r for r in rows if (r["impl"], r["frames"], r["dtype"]) == (impl, frames, "float64")
+            )
+            f32 = next(
+                r for r in rows if (r["impl"], r["frames"], r["dtype"]) == (impl, frames, "float32")
+            )
+            ratio[f"{impl} T={frames}"] = f32["frames_per_s"] / f64["frames_per_s"]
+    print(
+        "\nfloat32 / float64 frames per second: "
+        + ", ".join(f"{k} {x:.2f}" for k, x in ratio.items())
+    )
+    big = max(sizes)
+    for dt in ("float64", "float32"):
+        o = next(
+            r for r in rows if (r["impl"], r["frames"], r["dtype"]) == ("dirinv out=", big, dt)
+        )
+        f = next(
+            r for r in rows if (r["impl"], r["frames"], r["dtype"]) == ("dirinv fresh", big, dt)
+        )
+        out_mb = o["gb_per_s"] * o["seconds"] / 2 * 1e3
+        print(
+            f"page faults of fresh outputs, {dt} T={big}: fresh - out= = "
+            f"{(f['seconds'] - o['seconds']) * 1e3:.1f} ms for {out_mb:.0f} MB of new output"
+        )
+
+    ov = overhead(0.05 if quick else 0.3)
+    print(
+        "\nper-call cost (f64, 24 vectors per frame): "
+        + ", ".join(f"{k} {x:.2f}" for k, x in ov.items())
+    )
+
+    mem = peak_memory(1_000_000 if quick else 10_000_000)
+    print(
+        f"\npeak memory, canonicalize_with_vectors of {mem['frames']:.0e} frames float32 "
+        f"(fresh outputs): inputs {mem['inputs_gb']:.2f} GB, outputs {mem['outputs_gb']:.2f} GB, "
+        f"peak RSS delta {mem['peak_rss_delta_gb']:.3f} GB "
+        f"({mem['extra_over_outputs_mb']:+.1f} MB over the outputs), tracemalloc peak "
+        f"{mem['tracemalloc_peak_gb']:.3f} GB, {mem['seconds'] * 1e3:.0f} ms [{mem['method']}]"
+    )
+
+    search = other_bench("bench_search", quick, notes)
+    if search is not None:
+        print("\n(b, c) motion-direction search (benches/bench_search.py)")
+        print_rows(search)
+    bvh = other_bench("bench_bvh", quick, notes)
+    if bvh is not None:
+        print("\n(d) BVH parsing (benches/bench_bvh.py)")
+        print_rows(bvh)
+
+    elapsed = time.perf_counter() - start
+    for n in notes:
+        print(f"note: {n}")
+    print(f"\ntotal {elapsed:.1f} s")
+    if args.json:
+        args.json.write_text(
+            json.dumps(
+                {
+                    "machine": info,
+                    "memcpy_gb_per_s": gbs,
+                    "agreement": agree,
+                    "workload_a": rows,
+                    "f32_over_f64_frames_per_s": ratio,
+                    "overhead_us": ov,
+                    "peak_memory": mem,
+                    "search": search,
+                    "bvh": bvh,
+                    "notes": notes,
+                    "seconds": elapsed,
+                    "quick": quick,
+                },
+                indent=1,
+            )
+        )
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
