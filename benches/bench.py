@@ -121,11 +121,24 @@ def machine() -> Dict[str, Any]:
     return info
 
 
-def memcpy_gbs(nbytes: int, min_time: float) -> float:
-    """np.copyto bandwidth in GB/s, counting bytes read + bytes written."""
+def memcpy_gbs(nbytes: int, min_time: float, threads: int = 1) -> float:
+    """np.copyto bandwidth in GB/s, counting bytes read + bytes written; with `threads` > 1,
+    that many Python threads copy one slice each (np.copyto releases the GIL)."""
+    from concurrent.futures import ThreadPoolExecutor
+
     a = np.ones(nbytes // 8)
     b = np.empty_like(a)
-    t = best_time(lambda: np.copyto(b, a), min_time, min_reps=5)
+    if threads == 1:
+        t = best_time(lambda: np.copyto(b, a), min_time, min_reps=5)
+    else:
+        parts = np.array_split(np.arange(a.size), threads)
+        cuts = [(int(p[0]), int(p[-1]) + 1) for p in parts]
+        with ThreadPoolExecutor(threads) as pool:
+
+            def copy():
+                list(pool.map(lambda c: np.copyto(b[c[0] : c[1]], a[c[0] : c[1]]), cuts))
+
+            t = best_time(copy, min_time, min_reps=5)
     return 2 * a.nbytes / t / 1e9
 
 
@@ -504,7 +517,11 @@ def main(argv: Optional[List[str]] = None) -> int:
     )
 
     gbs = memcpy_gbs((512 if quick else 1024) << 20, 0.2 if quick else 1.0)
-    print(f"memcpy (np.copyto, 1 thread, read + write): {gbs:.1f} GB/s\n")
+    gbs2 = memcpy_gbs((512 if quick else 1024) << 20, 0.2 if quick else 1.0, threads=2)
+    print(
+        f"memcpy (np.copyto of {512 if quick else 1024} MiB, read + write): {gbs:.1f} GB/s with "
+        f"1 thread (the reference of every %memcpy below), {gbs2:.1f} GB/s with 2 threads\n"
+    )
 
     agree = check_agreement(notes)
     print(
@@ -590,6 +607,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                 {
                     "machine": info,
                     "memcpy_gb_per_s": gbs,
+                    "memcpy_2_threads_gb_per_s": gbs2,
                     "agreement": agree,
                     "workload_a": rows,
                     "f32_over_f64_frames_per_s": ratio,

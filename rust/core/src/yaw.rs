@@ -427,7 +427,8 @@ fn all_finite<T: Real>(xs: &[T]) -> bool {
     sum == T::ZERO
 }
 
-/// The first frame in `first..first + n` whose quaternion or vectors are unusable.
+/// The first frame in `first..first + n` whose quaternion or vectors are unusable (the
+/// exact check, for the slow path).
 fn first_bad_frame<T: Real>(
     quat: &[T],
     vecs: &[T],
@@ -435,13 +436,11 @@ fn first_bad_frame<T: Real>(
     first: usize,
     n: usize,
     sf: bool,
-) -> usize {
-    (first..first + n)
-        .find(|&r| {
-            load::<T>(&quat[4 * r..4 * r + 4], sf).is_err()
-                || !all_finite(&vecs[stride * r..stride * (r + 1)])
-        })
-        .unwrap_or(first)
+) -> Option<usize> {
+    (first..first + n).find(|&r| {
+        load::<T>(&quat[4 * r..4 * r + 4], sf).is_err()
+            || !all_finite(&vecs[stride * r..stride * (r + 1)])
+    })
 }
 
 /// Checks every frame, then applies `f(q, vector row, out row)`; block-wise finiteness
@@ -471,7 +470,7 @@ where
             let n = BLOCK.min(rows - b0);
             let (first, last) = (r0 + b0, r0 + b0 + n);
             if !all_finite(&vecs[stride * first..stride * last]) {
-                return Some(first_bad_frame(quat, vecs, stride, first, n, sf));
+                return Some(first_bad_frame(quat, vecs, stride, first, n, sf).unwrap_or(first));
             }
             for (i, ((qrow, vrow), orow)) in quat[4 * first..4 * last]
                 .chunks_exact(4)
@@ -554,6 +553,32 @@ fn yaw_rotate_row<T: Real, const Z: bool>(c: T, s: T, v: &[T], o: &mut [T]) {
     {
         yaw_rotate(c, s, v, o, up);
     }
+}
+
+/// Fast screen for non-finite values: `false` whenever some value is NaN or infinite (their
+/// sum is then NaN or infinite), and also, rarely, when finite values overflow the sum;
+/// callers then run the exact check. 32 independent partial sums keep it at load speed.
+#[inline(always)]
+fn sum_is_finite<T: Real>(xs: &[T]) -> bool {
+    let mut acc = [T::ZERO; 32];
+    let mut blocks = xs.chunks_exact(32);
+    for b in &mut blocks {
+        for i in 0..32 {
+            acc[i] = acc[i] + b[i];
+        }
+    }
+    let mut width = 32;
+    while width > 1 {
+        width /= 2;
+        for i in 0..width {
+            acc[i] = acc[i] + acc[i + width];
+        }
+    }
+    let mut sum = acc[0];
+    for &x in blocks.remainder() {
+        sum = sum + x;
+    }
+    sum * T::ZERO == T::ZERO
 }
 
 /// Structure-of-arrays scratch of one block of frames: the quaternions (normalised, then
@@ -685,8 +710,13 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         let n = BLOCK.min(rows - b0);
         let (first, last) = (r0 + b0, r0 + b0 + n);
         let vblk = &vecs[stride * first..stride * last];
-        if !all_finite(vblk) || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
-            return Some(first_bad_frame(quat, vecs, stride, first, n, SF));
+        if !sum_is_finite(vblk) {
+            if let Some(r) = first_bad_frame(quat, vecs, stride, first, n, SF) {
+                return Some(r);
+            }
+        }
+        if !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
+            return Some(first_bad_frame(quat, vecs, stride, first, n, SF).unwrap_or(first));
         }
         if let Some(oq) = oq.as_deref_mut() {
             let orows = &mut oq[4 * b0..4 * (b0 + n)];
@@ -725,17 +755,64 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
 ) -> Option<usize> {
     let stride = 3 * k;
     let work = 8 + 2 * stride;
+    let wide = wide_simd();
+    let chunk = |r0: usize, rows: usize, oq: Option<&mut [T]>, ov: &mut [T]| {
+        #[cfg(target_arch = "x86_64")]
+        if wide {
+            // SAFETY: `wide_simd` checked at run time that this CPU has AVX2.
+            return unsafe {
+                yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov)
+            };
+        }
+        let _ = wide;
+        yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov)
+    };
     match oq {
         Some(oq) if k == 0 => for_row_chunks(oq, 4, work, |r0, a| {
-            yaw_frames_chunk::<T, Z, SF>(quat, vecs, 0, d, r0, a.len() / 4, Some(a), &mut [])
+            chunk(r0, a.len() / 4, Some(a), &mut [])
         }),
         Some(oq) => for_row_chunks2(oq, 4, ov, stride, work, |r0, a, b| {
-            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, a.len() / 4, Some(a), b)
+            chunk(r0, a.len() / 4, Some(a), b)
         }),
         None => for_row_chunks(ov, stride, work, |r0, b| {
-            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, b.len() / stride, None, b)
+            chunk(r0, b.len() / stride, None, b)
         }),
     }
+}
+
+/// Whether the wider SIMD path can run on this CPU (AVX2, detected at run time: the wheels
+/// are built for the x86-64 baseline, SSE2). Both paths do the same IEEE operations in the
+/// same order (no FMA contraction), so their results are bitwise identical.
+#[inline]
+fn wide_simd() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`yaw_frames_chunk`] compiled for AVX2 (8 f32 / 4 f64 lanes).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn yaw_frames_chunk_avx2<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    r0: usize,
+    rows: usize,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+) -> Option<usize> {
+    yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov)
 }
 
 /// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).
