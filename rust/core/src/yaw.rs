@@ -555,30 +555,33 @@ fn yaw_rotate_row<T: Real, const Z: bool>(c: T, s: T, v: &[T], o: &mut [T]) {
     }
 }
 
-/// Fast screen for non-finite values: `false` whenever some value is NaN or infinite (their
-/// sum is then NaN or infinite), and also, rarely, when finite values overflow the sum;
-/// callers then run the exact check. 32 independent partial sums keep it at load speed.
+/// `true` if no value of `xs` is NaN or infinite. For `f32` and `f64` this tests the
+/// exponent bits (all ones means NaN or infinity): `(bits & EXP) + EXP_LSB` carries into the
+/// sign bit exactly then, and an OR over the slice collects it, which vectorises to a few
+/// integer operations per SIMD register. Other types use [`all_finite`].
 #[inline(always)]
-fn sum_is_finite<T: Real>(xs: &[T]) -> bool {
-    let mut acc = [T::ZERO; 32];
-    let mut blocks = xs.chunks_exact(32);
-    for b in &mut blocks {
-        for i in 0..32 {
-            acc[i] = acc[i] + b[i];
-        }
+fn no_special<T: Real>(xs: &[T]) -> bool {
+    use core::any::TypeId;
+    if TypeId::of::<T>() == TypeId::of::<f64>() {
+        // SAFETY: `T` is `f64` (checked just above), which has the size, alignment and bit
+        // validity of `u64`.
+        let bits = unsafe { core::slice::from_raw_parts(xs.as_ptr().cast::<u64>(), xs.len()) };
+        const EXP: u64 = 0x7ff0_0000_0000_0000;
+        let acc = bits
+            .iter()
+            .fold(0u64, |acc, &x| acc | ((x & EXP) + (1 << 52)));
+        return acc >> 63 == 0;
     }
-    let mut width = 32;
-    while width > 1 {
-        width /= 2;
-        for i in 0..width {
-            acc[i] = acc[i] + acc[i + width];
-        }
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        // SAFETY: `T` is `f32` (checked just above), with the layout of `u32`.
+        let bits = unsafe { core::slice::from_raw_parts(xs.as_ptr().cast::<u32>(), xs.len()) };
+        const EXP: u32 = 0x7f80_0000;
+        let acc = bits
+            .iter()
+            .fold(0u32, |acc, &x| acc | ((x & EXP) + (1 << 23)));
+        return acc >> 31 == 0;
     }
-    let mut sum = acc[0];
-    for &x in blocks.remainder() {
-        sum = sum + x;
-    }
-    sum * T::ZERO == T::ZERO
+    all_finite(xs)
 }
 
 /// Structure-of-arrays scratch of one block of frames: the quaternions (normalised, then
@@ -703,17 +706,23 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
     rows: usize,
     mut oq: Option<&mut [T]>,
     ov: &mut [T],
+    stream: bool,
 ) -> Option<usize> {
     let stride = 3 * k;
     let mut b = Block::<T>::new();
+    // With `stream`, each block's vectors are rotated into this L1-sized scratch and then
+    // copied out with non-temporal stores (no read-for-ownership of the output lines).
+    let mut scratch = if stream {
+        vec![T::ZERO; BLOCK * stride]
+    } else {
+        Vec::new()
+    };
     for b0 in (0..rows).step_by(BLOCK) {
         let n = BLOCK.min(rows - b0);
         let (first, last) = (r0 + b0, r0 + b0 + n);
         let vblk = &vecs[stride * first..stride * last];
-        if !sum_is_finite(vblk) {
-            if let Some(r) = first_bad_frame(quat, vecs, stride, first, n, SF) {
-                return Some(r);
-            }
+        if !no_special(vblk) {
+            return Some(first_bad_frame(quat, vecs, stride, first, n, SF).unwrap_or(first));
         }
         if !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
             return Some(first_bad_frame(quat, vecs, stride, first, n, SF).unwrap_or(first));
@@ -733,15 +742,69 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
             continue;
         }
         let oblk = &mut ov[stride * b0..stride * (b0 + n)];
+        let target = if stream {
+            &mut scratch[..stride * n]
+        } else {
+            &mut *oblk
+        };
         for ((vrow, orow), (&c, &s)) in vblk
             .chunks_exact(stride)
-            .zip(oblk.chunks_exact_mut(stride))
+            .zip(target.chunks_exact_mut(stride))
             .zip(b.c.iter().zip(b.s.iter()))
         {
             yaw_rotate_row::<T, Z>(c, s, vrow, orow);
         }
+        if stream {
+            stream_copy(&scratch[..stride * n], oblk);
+        }
     }
     None
+}
+
+/// Outputs at least this large (bytes) are written with non-temporal stores: they cannot
+/// stay in cache anyway, and streaming them saves the read of every output line.
+const STREAM_BYTES: usize = 64 << 20;
+
+/// Copies `src` into `dst` (same length), with non-temporal stores where `dst` is 16-byte
+/// aligned (x86-64; a plain copy elsewhere). Call [`stream_fence`] before the data is
+/// handed to another thread.
+#[inline]
+fn stream_copy<T: Copy>(src: &[T], dst: &mut [T]) {
+    let n = src.len().min(dst.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_stream_si128};
+        let bytes = n * core::mem::size_of::<T>();
+        let s = src.as_ptr().cast::<u8>();
+        let d = dst.as_mut_ptr().cast::<u8>();
+        let head = d.align_offset(16).min(bytes);
+        // SAFETY: `s` and `d` are valid for `bytes` bytes (slices of `n` elements of a
+        // `Copy` type, which may be copied bytewise) and do not overlap (`&` vs `&mut`);
+        // every streamed address `d + i` is 16-byte aligned (`head` aligns it, `i` steps
+        // by 16) and `i + 16 <= bytes`; SSE2 is part of the x86-64 baseline.
+        unsafe {
+            core::ptr::copy_nonoverlapping(s, d, head);
+            let mut i = head;
+            while i + 16 <= bytes {
+                let x = _mm_loadu_si128(s.add(i).cast::<__m128i>());
+                _mm_stream_si128(d.add(i).cast::<__m128i>(), x);
+                i += 16;
+            }
+            core::ptr::copy_nonoverlapping(s.add(i), d.add(i), bytes - i);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    dst[..n].copy_from_slice(&src[..n]);
+}
+
+/// Orders the non-temporal stores of [`stream_copy`] before everything after it.
+#[inline]
+fn stream_fence() {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE (sfence) is part of the x86-64 baseline.
+    unsafe {
+        core::arch::x86_64::_mm_sfence();
+    }
 }
 
 /// Runs [`yaw_frames_chunk`] over all frames in parallel, conventions fixed at compile time.
@@ -756,16 +819,26 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
     let stride = 3 * k;
     let work = 8 + 2 * stride;
     let wide = wide_simd();
+    // Streaming pays for f64, where the kernel is memory-bound (about 10% faster at 1e6
+    // frames here); the extra pass through the scratch costs f32, which is nearer its
+    // compute limit, about as much as it saves (benches/bench.py, rust/core/benches).
+    let stream = cfg!(target_arch = "x86_64")
+        && core::mem::size_of::<T>() == 8
+        && core::mem::size_of_val(ov) >= STREAM_BYTES;
     let chunk = |r0: usize, rows: usize, oq: Option<&mut [T]>, ov: &mut [T]| {
         #[cfg(target_arch = "x86_64")]
-        if wide {
+        let bad = if wide {
             // SAFETY: `wide_simd` checked at run time that this CPU has AVX2.
-            return unsafe {
-                yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov)
-            };
+            unsafe { yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream) }
+        } else {
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let bad = yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream);
+        if stream {
+            stream_fence();
         }
-        let _ = wide;
-        yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov)
+        bad
     };
     match oq {
         Some(oq) if k == 0 => for_row_chunks(oq, 4, work, |r0, a| {
@@ -811,8 +884,9 @@ unsafe fn yaw_frames_chunk_avx2<T: Real, const Z: bool, const SF: bool>(
     rows: usize,
     oq: Option<&mut [T]>,
     ov: &mut [T],
+    stream: bool,
 ) -> Option<usize> {
-    yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov)
+    yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream)
 }
 
 /// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).
@@ -1059,6 +1133,33 @@ mod tests {
             assert_eq!(e.unwrap_err().to_string(), msg);
             let e = to_invariant(&quat, &vecs, k, &d, Y, &mut ov);
             assert_eq!(e.unwrap_err().to_string(), msg);
+        }
+    }
+
+    #[test]
+    fn streamed_outputs_equal_cached_ones() {
+        // 69 MB of f64 output takes the non-temporal path; the output slice is offset by one
+        // element so the unaligned head and tail are exercised too.
+        let (frames, k) = (120_000, 24);
+        let quat = noise(4 * frames, 1);
+        let vecs = noise(3 * k * frames, 2);
+        let conv = Conventions {
+            up: Up::Z,
+            scalar_first: false,
+        };
+        let d = Direction::new([1.0, 0.0, 0.0], Up::Z).unwrap();
+        let mut big = vec![0.0; 3 * k * frames + 1];
+        to_invariant(&quat, &vecs, k, &d, conv, &mut big[1..]).unwrap();
+        let stride = 3 * k;
+        for r0 in (0..frames).step_by(9_973) {
+            let n = 40.min(frames - r0);
+            let mut small = vec![0.0; stride * n];
+            let (q, v) = (
+                &quat[4 * r0..4 * (r0 + n)],
+                &vecs[stride * r0..stride * (r0 + n)],
+            );
+            to_invariant(q, v, k, &d, conv, &mut small).unwrap();
+            assert_eq!(&big[1 + stride * r0..1 + stride * (r0 + n)], &small[..]);
         }
     }
 }
