@@ -468,6 +468,51 @@ def other_bench(module: str, quick: bool, notes: List[str]) -> Optional[List[dic
         sys.path.remove(str(HERE))
 
 
+# ----------------------------------------------------------------------------- targets
+
+
+def check_targets(rows, gbs, gbs2, ratio, ov, mem) -> List[dict]:
+    """The speed targets of issue 5, evaluated on this run's largest batch."""
+    big = max(r["frames"] for r in rows)
+
+    def row(impl, dtype):
+        return next(r for r in rows if (r["impl"], r["frames"], r["dtype"]) == (impl, big, dtype))
+
+    out = []
+
+    def add(target, value, met):
+        out.append({"target": target, "value": value, "met": bool(met)})
+
+    for dt in ("float64", "float32"):
+        o, f = row("dirinv out=", dt), row("dirinv fresh", dt)
+        add(
+            f"{dt} out= >= 80% of memcpy",
+            f"{o['gb_per_s']:.1f} GB/s = {100 * o['of_memcpy']:.0f}% of 1-thread memcpy "
+            f"({100 * o['gb_per_s'] / gbs2:.0f}% of 2-thread memcpy)",
+            o["of_memcpy"] >= 0.8,
+        )
+        x = row("numpy", dt)["seconds"] / o["seconds"]
+        add(f"{dt} out= >= 20x numpy", f"{x:.1f}x", x >= 20)
+        x = row("numpy", dt)["seconds"] / f["seconds"]
+        add(f"{dt} fresh >= 12x numpy", f"{x:.1f}x", x >= 12)
+        peers = [p for p in ("scipy", "torch") if any(r["impl"] == p for r in rows)]
+        for p in peers:
+            x = row(p, dt)["seconds"] / f["seconds"]
+            add(f"{dt} fresh >= 30x {p}", f"{x:.1f}x", x >= 30)
+    for impl in ("dirinv out=", "dirinv fresh"):
+        x = ratio[f"{impl} T={big}"]
+        add(f"{impl}: float32 >= 1.8x float64 frames/s", f"{x:.2f}x", x >= 1.8)
+    t1 = ov["T=1 out= us"]
+    add("per-call overhead a few us (T = 1, out=)", f"{t1:.1f} us", t1 <= 5)
+    extra = mem["extra_over_outputs_mb"]
+    add(
+        f"peak memory of a {mem['frames']:.0e}-frame float32 call <= outputs + small scratch",
+        f"{extra:+.1f} MB over the outputs",
+        extra <= 64,
+    )
+    return out
+
+
 # ----------------------------------------------------------------------------- printing
 
 
@@ -588,6 +633,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         f"{mem['tracemalloc_peak_gb']:.3f} GB, {mem['seconds'] * 1e3:.0f} ms [{mem['method']}]"
     )
 
+    targets = check_targets(rows, gbs, gbs2, ratio, ov, mem)
+    print(f"\ntargets of issue 5 at the largest batch (T = {big}):")
+    for t in targets:
+        print(f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {t['value']}")
+
     search = other_bench("bench_search", quick, notes)
     if search is not None:
         print("\n(b, c) motion-direction search (benches/bench_search.py)")
@@ -613,6 +663,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                     "f32_over_f64_frames_per_s": ratio,
                     "overhead_us": ov,
                     "peak_memory": mem,
+                    "targets": targets,
                     "search": search,
                     "bvh": bvh,
                     "notes": notes,
