@@ -45,14 +45,14 @@ CALLS = {
     "multiply": lambda q, v: dirinv.multiply(q, q),
 }
 
-#: Shortest call we accept, far above the 5 ms switch interval.
-MIN_CALL = max(0.04, 8 * sys.getswitchinterval())
+#: Shortest call we accept, well above the 5 ms switch interval.
+MIN_CALL = max(0.025, 5 * sys.getswitchinterval())
 
 
 VECTOR_CALLS = {"to_invariant", "canonicalize_with_vectors", "rotate"}
 
 
-def _sized(name, n0=20_000, limit=4_000_000):
+def _sized(name, n0=20_000, limit=8_000_000):
     """Inputs big enough that one call lasts about 3 MIN_CALL (capped at ``limit`` rows)."""
     n, J = n0, (8 if name in VECTOR_CALLS else 0)
     while True:

@@ -162,17 +162,6 @@ fn load_scaled<T: Real>(x: T, y: T, z: T, w: T) -> core::result::Result<T::Quat,
     Ok(T::quat(x * inv, y * inv, z * inv, w * inv))
 }
 
-/// `true` when every value of `row` is finite. `v * 0` is 0 for finite `v` and NaN for NaN
-/// or infinity, so the sum cannot overflow on large finite values (as a plain sum would).
-#[inline(always)]
-fn all_finite<T: Real>(row: &[T]) -> bool {
-    let mut acc = T::ZERO;
-    for v in row {
-        acc = acc + *v * T::ZERO;
-    }
-    acc.is_finite()
-}
-
 #[inline(always)]
 fn store<T: Real>(q: T::Quat, row: &mut [T], scalar_first: bool) {
     let [x, y, z, w] = T::quat_parts(q);
@@ -382,11 +371,9 @@ pub fn canonicalize<T: Real>(
     conv: Conventions,
     out: &mut [T],
 ) -> Result<()> {
-    let d = dir.cast::<T>();
-    map_quat_rows(quat, out, 4, conv.scalar_first, |q, o| {
-        let (c, s, _, _) = yaw_cs(q, &d, conv.up);
-        store::<T>(yaw_quat_of(c, s, conv.up) * q, o, conv.scalar_first);
-    })
+    check_len("quat", quat.len(), 4 * (out.len() / 4))?;
+    check_len("out", out.len(), 4 * (quat.len() / 4))?;
+    yaw_frames(quat, &[], 0, dir, conv, Some(out), &mut [])
 }
 
 /// Clearance `arccos(|g(r) . up|)` in [0, pi/2] of each row, computed as
@@ -450,6 +437,50 @@ fn rename(e: Error, arg: &'static str) -> Error {
     }
 }
 
+/// Frames per block of the frame kernels: the yaws of a block are computed first (each
+/// frame an independent chain of square roots and divisions, so they overlap in the
+/// pipeline), then the block's vectors stream through with no dependency between rows.
+const BLOCK: usize = 32;
+
+/// `true` if every value of `xs` is finite. `x * 0` is 0 for a finite `x` and NaN for NaN
+/// or infinity; eight independent partial sums keep the loop short and vectorised.
+#[inline(always)]
+fn all_finite<T: Real>(xs: &[T]) -> bool {
+    let mut acc = [T::ZERO; 8];
+    let mut blocks = xs.chunks_exact(8);
+    for b in &mut blocks {
+        for i in 0..8 {
+            acc[i] = acc[i] + b[i] * T::ZERO;
+        }
+    }
+    let mut sum = T::ZERO;
+    for &x in blocks.remainder() {
+        sum = sum + x * T::ZERO;
+    }
+    for a in acc {
+        sum = sum + a;
+    }
+    sum == T::ZERO
+}
+
+/// The first frame in `first..first + n` whose quaternion or vectors are unusable (the
+/// exact check, for the slow path).
+fn first_bad_frame<T: Real>(
+    quat: &[T],
+    vecs: &[T],
+    stride: usize,
+    first: usize,
+    n: usize,
+    sf: bool,
+) -> Option<usize> {
+    (first..first + n).find(|&r| {
+        load::<T>(&quat[4 * r..4 * r + 4], sf).is_err()
+            || !all_finite(&vecs[stride * r..stride * (r + 1)])
+    })
+}
+
+/// Checks every frame, then applies `f(q, vector row, out row)`; block-wise finiteness
+/// checks keep the per-frame loop free of reductions.
 fn map_frames<T: Real, F>(
     quat: &[T],
     vecs: &[T],
@@ -472,21 +503,23 @@ where
     let stride = 3 * k;
     let bad = for_row_chunks(out, stride, 4 + 2 * stride, |r0, chunk| {
         let rows = chunk.len() / stride;
-        let qs = &quat[4 * r0..4 * (r0 + rows)];
-        let vs = &vecs[stride * r0..stride * (r0 + rows)];
-        for (i, ((qrow, vrow), orow)) in qs
-            .chunks_exact(4)
-            .zip(vs.chunks_exact(stride))
-            .zip(chunk.chunks_exact_mut(stride))
-            .enumerate()
-        {
-            let Ok(q) = load::<T>(qrow, sf) else {
-                return Some(r0 + i);
-            };
-            if !all_finite(vrow) {
-                return Some(r0 + i);
+        for b0 in (0..rows).step_by(BLOCK) {
+            let n = BLOCK.min(rows - b0);
+            let (first, last) = (r0 + b0, r0 + b0 + n);
+            if !all_finite(&vecs[stride * first..stride * last]) {
+                return Some(first_bad_frame(quat, vecs, stride, first, n, sf).unwrap_or(first));
             }
-            f(q, vrow, orow);
+            for (i, ((qrow, vrow), orow)) in quat[4 * first..4 * last]
+                .chunks_exact(4)
+                .zip(vecs[stride * first..stride * last].chunks_exact(stride))
+                .zip(chunk[stride * b0..stride * (b0 + n)].chunks_exact_mut(stride))
+                .enumerate()
+            {
+                let Ok(q) = load::<T>(qrow, sf) else {
+                    return Some(first + i);
+                };
+                f(q, vrow, orow);
+            }
         }
         None
     });
@@ -516,6 +549,451 @@ pub fn rotate<T: Real>(
     })
 }
 
+/// Vectors per group of the row rotation (24 values: whole SIMD registers for f32 and f64).
+const GROUP: usize = 8;
+
+/// Rotates the vectors of one frame row `v` (x, y, z, x, y, z, ...) about +up by the angle
+/// with cosine `c` and sine `s` into `o`. Every value is written in the one shape
+/// `m * v[j] + n * v[partner(j)]` (partner: the other horizontal component, or itself), so
+/// the compiler packs a group of [`GROUP`] vectors into SIMD lanes; the values are exactly
+/// those of [`yaw_rotate`] (`1 * z + 0 * z == z`, `a + (-b) == a - b`, `+` commutes).
+#[inline(always)]
+fn yaw_rotate_row<T: Real, const Z: bool>(c: T, s: T, v: &[T], o: &mut [T]) {
+    let (one, zero, ns) = (T::ONE, T::ZERO, -s);
+    let mut vg = v.chunks_exact(3 * GROUP);
+    let mut og = o.chunks_exact_mut(3 * GROUP);
+    for (vb, ob) in (&mut vg).zip(&mut og) {
+        let (Ok(vb), Ok(ob)) = (
+            <&[T; 3 * GROUP]>::try_from(vb),
+            <&mut [T; 3 * GROUP]>::try_from(ob),
+        ) else {
+            continue; // unreachable: chunks_exact yields whole groups
+        };
+        for t in 0..GROUP {
+            let (x, y, z) = (vb[3 * t], vb[3 * t + 1], vb[3 * t + 2]);
+            if Z {
+                ob[3 * t] = c * x + ns * y;
+                ob[3 * t + 1] = c * y + s * x;
+                ob[3 * t + 2] = one * z + zero * z;
+            } else {
+                ob[3 * t] = c * x + s * z;
+                ob[3 * t + 1] = one * y + zero * y;
+                ob[3 * t + 2] = c * z + ns * x;
+            }
+        }
+    }
+    let up = if Z { Up::Z } else { Up::Y };
+    for (v, o) in vg
+        .remainder()
+        .chunks_exact(3)
+        .zip(og.into_remainder().chunks_exact_mut(3))
+    {
+        yaw_rotate(c, s, v, o, up);
+    }
+}
+
+/// `true` if no value of `xs` is NaN or infinite. For `f32` and `f64` this tests the
+/// exponent bits (all ones means NaN or infinity): `(bits & EXP) + EXP_LSB` carries into the
+/// sign bit exactly then, and an OR over the slice collects it, which vectorises to a few
+/// integer operations per SIMD register. Other types use [`all_finite`].
+#[inline(always)]
+fn no_special<T: Real>(xs: &[T]) -> bool {
+    use core::any::TypeId;
+    if TypeId::of::<T>() == TypeId::of::<f64>() {
+        // SAFETY: `T` is `f64` (checked just above), which has the size, alignment and bit
+        // validity of `u64`.
+        let bits = unsafe { core::slice::from_raw_parts(xs.as_ptr().cast::<u64>(), xs.len()) };
+        const EXP: u64 = 0x7ff0_0000_0000_0000;
+        let acc = bits
+            .iter()
+            .fold(0u64, |acc, &x| acc | ((x & EXP) + (1 << 52)));
+        return acc >> 63 == 0;
+    }
+    if TypeId::of::<T>() == TypeId::of::<f32>() {
+        // SAFETY: `T` is `f32` (checked just above), with the layout of `u32`.
+        let bits = unsafe { core::slice::from_raw_parts(xs.as_ptr().cast::<u32>(), xs.len()) };
+        const EXP: u32 = 0x7f80_0000;
+        let acc = bits
+            .iter()
+            .fold(0u32, |acc, &x| acc | ((x & EXP) + (1 << 23)));
+        return acc >> 31 == 0;
+    }
+    all_finite(xs)
+}
+
+/// Structure-of-arrays scratch of one block of frames: the quaternions (normalised, then
+/// overwritten by the canonical ones), the yaw as (cos, sin) and the squared norms.
+struct Block<T> {
+    x: [T; BLOCK],
+    y: [T; BLOCK],
+    z: [T; BLOCK],
+    w: [T; BLOCK],
+    c: [T; BLOCK],
+    s: [T; BLOCK],
+    n2: [T; BLOCK],
+}
+
+impl<T: Real> Block<T> {
+    fn new() -> Self {
+        Block {
+            x: [T::ZERO; BLOCK],
+            y: [T::ZERO; BLOCK],
+            z: [T::ZERO; BLOCK],
+            w: [T::ZERO; BLOCK],
+            c: [T::ONE; BLOCK],
+            s: [T::ZERO; BLOCK],
+            n2: [T::ONE; BLOCK],
+        }
+    }
+}
+
+/// Yaw and canonical quaternion of the `qrows.len() / 4` frames of one block, one frame per
+/// lane of a branch-free loop (so it vectorises across frames). Same arithmetic as
+/// [`load`], [`yaw_cs`] (glam's `mul_vec3`), [`half_angle`] and `g_y * q`. Returns `false`
+/// if some quaternion has zero norm or is not finite (the results are then garbage).
+#[inline(always)]
+fn yaw_block<T: Real, const Z: bool, const SF: bool>(
+    qrows: &[T],
+    d: &DirT<T>,
+    b: &mut Block<T>,
+) -> bool {
+    let n = qrows.len() / 4;
+    for (i, r) in qrows.chunks_exact(4).enumerate().take(BLOCK) {
+        let (x, y, z, w) = if SF {
+            (r[1], r[2], r[3], r[0])
+        } else {
+            (r[0], r[1], r[2], r[3])
+        };
+        b.x[i] = x;
+        b.y[i] = y;
+        b.z[i] = z;
+        b.w[i] = w;
+    }
+    let (zero, one, half) = (T::ZERO, T::ONE, T::HALF);
+    let two = one + one;
+    let [rx, ry, rz] = d.r;
+    let (ax, ay) = (d.ax, d.ay);
+    for i in 0..n.min(BLOCK) {
+        let (x, y, z, w) = (b.x[i], b.y[i], b.z[i], b.w[i]);
+        let n2 = x * x + y * y + z * z + w * w;
+        b.n2[i] = n2;
+        let inv = one / n2.sqrt();
+        let (x, y, z, w) = (x * inv, y * inv, z * inv, w * inv);
+        // r' = g(r), in the order of glam's mul_vec3.
+        let k0 = w * w - (x * x + y * y + z * z);
+        let dot2 = (rx * x + ry * y + rz * z) * two;
+        let w2 = w * two;
+        let px = (rx * k0 + x * dot2) + (y * rz - ry * z) * w2;
+        let py = (ry * k0 + y * dot2) + (z * rx - rz * x) * w2;
+        let pz = (rz * k0 + z * dot2) + (x * ry - rx * y) * w2;
+        let (hx, hy) = if Z { (px, py) } else { (px, -pz) };
+        let nb2 = hx * hx + hy * hy;
+        let inv_b = one / nb2.sqrt();
+        let (cb, sb) = (hx * inv_b, hy * inv_b);
+        let sing = nb2 == zero;
+        let (c, s) = (ax * cb + ay * sb, ay * cb - ax * sb);
+        let (c, s) = if sing { (one, zero) } else { (c, s) };
+        // half_angle, branch-free.
+        let pos = c >= zero;
+        let m = (half * (if pos { one + c } else { one - c })).sqrt();
+        let m = if !pos && s < zero { -m } else { m };
+        let o = s / (two * m);
+        let (wh, sh) = if pos { (m, o) } else { (o, m) };
+        // g_0 = g_y * q with g_y = (0, sh, 0, wh) (Y-up) or (0, 0, sh, wh) (Z-up).
+        let (gx, gy, gz, gw) = if Z {
+            (
+                wh * x - sh * y,
+                wh * y + sh * x,
+                wh * z + sh * w,
+                wh * w - sh * z,
+            )
+        } else {
+            (
+                wh * x + sh * z,
+                wh * y + sh * w,
+                wh * z - sh * x,
+                wh * w - sh * y,
+            )
+        };
+        b.x[i] = gx;
+        b.y[i] = gy;
+        b.z[i] = gz;
+        b.w[i] = gw;
+        b.c[i] = c;
+        b.s[i] = s;
+    }
+    // Within the range where the plain squared norm is accurate (as in `load`); this also
+    // rejects zero, NaN and infinity. Rows outside it take `slow_block`.
+    let (lo, hi) = (T::from_f64(1e-30), T::from_f64(1e30));
+    b.n2[..n.min(BLOCK)].iter().all(|&n2| n2 >= lo && n2 <= hi)
+}
+
+/// One block of frames through the scalar path (`load`, `yaw_cs`, `yaw_rotate`): for blocks
+/// holding quaternions too small or too large for the block kernel's squared norm. The
+/// caller has checked every row is usable.
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn slow_block<T: Real>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    z_up: bool,
+    sf: bool,
+    first: usize,
+    n: usize,
+    mut oq: Option<&mut [T]>,
+    ov: &mut [T],
+) {
+    let up = if z_up { Up::Z } else { Up::Y };
+    let stride = 3 * k;
+    for i in 0..n {
+        let r = first + i;
+        let Ok(q) = load::<T>(&quat[4 * r..4 * r + 4], sf) else {
+            continue;
+        };
+        let (c, s, _, _) = yaw_cs(q, d, up);
+        if let Some(o) = oq.as_deref_mut() {
+            store::<T>(yaw_quat_of(c, s, up) * q, &mut o[4 * i..4 * i + 4], sf);
+        }
+        let vrow = &vecs[stride * r..stride * (r + 1)];
+        let orow = &mut ov[stride * i..stride * (i + 1)];
+        for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
+            yaw_rotate(c, s, v, o, up);
+        }
+    }
+}
+
+/// The fused yaw kernel on one chunk of frames `r0..r0 + rows`: for each block of frames,
+/// the yaws (and, with `oq`, the canonical quaternions) first, then the `k` vectors of each
+/// frame rotated by them into `ov`. `Z` and `SF` fix the conventions at compile time.
+/// Returns the first unusable frame.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    r0: usize,
+    rows: usize,
+    mut oq: Option<&mut [T]>,
+    ov: &mut [T],
+    stream: bool,
+) -> Option<usize> {
+    let stride = 3 * k;
+    let mut b = Block::<T>::new();
+    // With `stream`, each block's vectors are rotated into this L1-sized scratch and then
+    // copied out with non-temporal stores (no read-for-ownership of the output lines).
+    let mut scratch = if stream {
+        vec![T::ZERO; BLOCK * stride]
+    } else {
+        Vec::new()
+    };
+    for b0 in (0..rows).step_by(BLOCK) {
+        let n = BLOCK.min(rows - b0);
+        let (first, last) = (r0 + b0, r0 + b0 + n);
+        let vblk = &vecs[stride * first..stride * last];
+        if !no_special(vblk) {
+            return Some(first_bad_frame(quat, vecs, stride, first, n, SF).unwrap_or(first));
+        }
+        if !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
+            if let Some(bad) = first_bad_frame(quat, vecs, stride, first, n, SF) {
+                return Some(bad);
+            }
+            // Every row is usable but some squared norm under- or overflows: redo this
+            // block frame by frame through `load`'s careful normalisation.
+            let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
+            let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
+            slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk);
+            continue;
+        }
+        if let Some(oq) = oq.as_deref_mut() {
+            let orows = &mut oq[4 * b0..4 * (b0 + n)];
+            for (i, o) in orows.chunks_exact_mut(4).enumerate().take(BLOCK) {
+                let (x, y, z, w) = (b.x[i], b.y[i], b.z[i], b.w[i]);
+                if SF {
+                    o.copy_from_slice(&[w, x, y, z]);
+                } else {
+                    o.copy_from_slice(&[x, y, z, w]);
+                }
+            }
+        }
+        if k == 0 {
+            continue;
+        }
+        let oblk = &mut ov[stride * b0..stride * (b0 + n)];
+        let target = if stream {
+            &mut scratch[..stride * n]
+        } else {
+            &mut *oblk
+        };
+        for ((vrow, orow), (&c, &s)) in vblk
+            .chunks_exact(stride)
+            .zip(target.chunks_exact_mut(stride))
+            .zip(b.c.iter().zip(b.s.iter()))
+        {
+            yaw_rotate_row::<T, Z>(c, s, vrow, orow);
+        }
+        if stream {
+            stream_copy(&scratch[..stride * n], oblk);
+        }
+    }
+    None
+}
+
+/// Outputs at least this large (bytes) are written with non-temporal stores: they cannot
+/// stay in cache anyway, and streaming them saves the read of every output line.
+const STREAM_BYTES: usize = 64 << 20;
+
+/// Copies `src` into `dst` (same length), with non-temporal stores where `dst` is 16-byte
+/// aligned (x86-64; a plain copy elsewhere). Call [`stream_fence`] before the data is
+/// handed to another thread.
+#[inline]
+fn stream_copy<T: Copy>(src: &[T], dst: &mut [T]) {
+    let n = src.len().min(dst.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_stream_si128};
+        let bytes = n * core::mem::size_of::<T>();
+        let s = src.as_ptr().cast::<u8>();
+        let d = dst.as_mut_ptr().cast::<u8>();
+        let head = d.align_offset(16).min(bytes);
+        // SAFETY: `s` and `d` are valid for `bytes` bytes (slices of `n` elements of a
+        // `Copy` type, which may be copied bytewise) and do not overlap (`&` vs `&mut`);
+        // every streamed address `d + i` is 16-byte aligned (`head` aligns it, `i` steps
+        // by 16) and `i + 16 <= bytes`; SSE2 is part of the x86-64 baseline.
+        unsafe {
+            core::ptr::copy_nonoverlapping(s, d, head);
+            let mut i = head;
+            while i + 16 <= bytes {
+                let x = _mm_loadu_si128(s.add(i).cast::<__m128i>());
+                _mm_stream_si128(d.add(i).cast::<__m128i>(), x);
+                i += 16;
+            }
+            core::ptr::copy_nonoverlapping(s.add(i), d.add(i), bytes - i);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    dst[..n].copy_from_slice(&src[..n]);
+}
+
+/// Orders the non-temporal stores of [`stream_copy`] before everything after it.
+#[inline]
+fn stream_fence() {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE (sfence) is part of the x86-64 baseline.
+    unsafe {
+        core::arch::x86_64::_mm_sfence();
+    }
+}
+
+/// Runs [`yaw_frames_chunk`] over all frames in parallel, conventions fixed at compile time.
+fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+) -> Option<usize> {
+    let stride = 3 * k;
+    let work = 8 + 2 * stride;
+    let wide = wide_simd();
+    // Streaming pays for f64, where the kernel is memory-bound (about 10% faster at 1e6
+    // frames here); the extra pass through the scratch costs f32, which is nearer its
+    // compute limit, about as much as it saves (benches/bench.py, rust/core/benches).
+    let stream = cfg!(target_arch = "x86_64")
+        && core::mem::size_of::<T>() == 8
+        && core::mem::size_of_val(ov) >= STREAM_BYTES;
+    let chunk = |r0: usize, rows: usize, oq: Option<&mut [T]>, ov: &mut [T]| {
+        #[cfg(target_arch = "x86_64")]
+        let bad = if wide {
+            // SAFETY: `wide_simd` checked at run time that this CPU has AVX2.
+            unsafe { yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream) }
+        } else {
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let bad = yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream);
+        if stream {
+            stream_fence();
+        }
+        bad
+    };
+    match oq {
+        Some(oq) if k == 0 => for_row_chunks(oq, 4, work, |r0, a| {
+            chunk(r0, a.len() / 4, Some(a), &mut [])
+        }),
+        Some(oq) => for_row_chunks2(oq, 4, ov, stride, work, |r0, a, b| {
+            chunk(r0, a.len() / 4, Some(a), b)
+        }),
+        None => for_row_chunks(ov, stride, work, |r0, b| {
+            chunk(r0, b.len() / stride, None, b)
+        }),
+    }
+}
+
+/// Whether the wider SIMD path can run on this CPU (AVX2, detected at run time: the wheels
+/// are built for the x86-64 baseline, SSE2). Both paths do the same IEEE operations in the
+/// same order (no FMA contraction), so their results are bitwise identical.
+#[inline]
+fn wide_simd() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`yaw_frames_chunk`] compiled for AVX2 (8 f32 / 4 f64 lanes).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn yaw_frames_chunk_avx2<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    r0: usize,
+    rows: usize,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+    stream: bool,
+) -> Option<usize> {
+    yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream)
+}
+
+/// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).
+fn yaw_frames<T: Real>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    dir: &Direction,
+    conv: Conventions,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+) -> Result<()> {
+    let d = dir.cast::<T>();
+    let bad = match (conv.up, conv.scalar_first) {
+        (Up::Y, false) => yaw_frames_par::<T, false, false>(quat, vecs, k, &d, oq, ov),
+        (Up::Y, true) => yaw_frames_par::<T, false, true>(quat, vecs, k, &d, oq, ov),
+        (Up::Z, false) => yaw_frames_par::<T, true, false>(quat, vecs, k, &d, oq, ov),
+        (Up::Z, true) => yaw_frames_par::<T, true, true>(quat, vecs, k, &d, oq, ov),
+    };
+    match bad {
+        None => Ok(()),
+        Some(frame) => Err(frame_error(quat, vecs, k, frame, conv.scalar_first)),
+    }
+}
+
 /// Rotates, for each frame `t`, its `k` vectors by `g_y` of `quat[t]`: one fused pass.
 ///
 /// # Errors
@@ -528,13 +1006,15 @@ pub fn to_invariant<T: Real>(
     conv: Conventions,
     out: &mut [T],
 ) -> Result<()> {
-    let d = dir.cast::<T>();
-    map_frames(quat, vecs, k, conv.scalar_first, out, |q, vrow, orow| {
-        let (c, s, _, _) = yaw_cs(q, &d, conv.up);
-        for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
-            yaw_rotate(c, s, v, o, conv.up);
-        }
-    })
+    let frames = quat.len() / 4;
+    check_len("quat", quat.len(), 4 * frames)?;
+    let need = vector_len(k, frames)?;
+    check_len("vectors", vecs.len(), need)?;
+    check_len("out", out.len(), need)?;
+    if need == 0 {
+        return Ok(());
+    }
+    yaw_frames(quat, vecs, k, dir, conv, None, out)
 }
 
 /// Fused `canonicalize` + `to_invariant`: for each frame, the yaw-free root quaternion into
@@ -557,48 +1037,7 @@ pub fn canonicalize_with_vectors<T: Real>(
     check_len("vectors", vecs.len(), need)?;
     check_len("out quat", out_quat.len(), 4 * frames)?;
     check_len("out vectors", out_vecs.len(), need)?;
-    if k == 0 {
-        // No vectors: a zero-width vector buffer cannot be split into row chunks.
-        return canonicalize(quat, dir, conv, out_quat);
-    }
-    let d = dir.cast::<T>();
-    let sf = conv.scalar_first;
-    let stride = 3 * k;
-    let bad = for_row_chunks2(
-        out_quat,
-        4,
-        out_vecs,
-        stride,
-        8 + 2 * stride,
-        |r0, oq, ov| {
-            let rows = oq.len() / 4;
-            for i in 0..rows {
-                let r = r0 + i;
-                let Ok(q) = load::<T>(&quat[4 * r..4 * r + 4], sf) else {
-                    return Some(r);
-                };
-                let vrow = &vecs[stride * r..stride * (r + 1)];
-                if !all_finite(vrow) {
-                    return Some(r);
-                }
-                let (c, s, _, _) = yaw_cs(q, &d, conv.up);
-                store::<T>(
-                    yaw_quat_of(c, s, conv.up) * q,
-                    &mut oq[4 * i..4 * i + 4],
-                    sf,
-                );
-                let orow = &mut ov[stride * i..stride * (i + 1)];
-                for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
-                    yaw_rotate(c, s, v, o, conv.up);
-                }
-            }
-            None
-        },
-    );
-    match bad {
-        None => Ok(()),
-        Some(frame) => Err(frame_error(quat, vecs, k, frame, sf)),
-    }
+    yaw_frames(quat, vecs, k, dir, conv, Some(out_quat), out_vecs)
 }
 
 #[cfg(test)]
@@ -757,6 +1196,119 @@ mod tests {
             for i in 0..3 {
                 assert!((v0[i] - v1[i]).abs() < 1e-12);
             }
+        }
+    }
+
+    /// Pseudo-random test data without extra dependencies.
+    fn noise(n: usize, seed: u64) -> Vec<f64> {
+        let mut state = seed | 1;
+        (0..n)
+            .map(|_| {
+                state ^= state << 13;
+                state ^= state >> 7;
+                state ^= state << 17;
+                (state >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+            })
+            .collect()
+    }
+
+    #[test]
+    fn block_kernels_match_the_per_frame_formulas() {
+        // Odd sizes around the block (32) and group (8 vectors) boundaries, every convention.
+        for (frames, k) in [(1, 1), (31, 8), (33, 7), (100, 24), (65, 9)] {
+            let quat = noise(4 * frames, 7 + frames as u64);
+            let vecs = noise(3 * k * frames, 11 + k as u64);
+            for (up, sf, r) in [
+                (Up::Y, false, [1.0, 0.0, 0.0]),
+                (Up::Y, true, [0.2, 0.3, -0.9]),
+                (Up::Z, false, [1.0, 0.0, 0.0]),
+                (Up::Z, true, [0.0, -1.0, 0.1]),
+            ] {
+                let conv = Conventions {
+                    up,
+                    scalar_first: sf,
+                };
+                let d = Direction::new(r, up).unwrap();
+                let mut gy = vec![0.0; 4 * frames];
+                yaw_quat(&quat, &d, conv, &mut gy).unwrap();
+                let mut want_q = vec![0.0; 4 * frames];
+                multiply(&gy, &quat, sf, &mut want_q).unwrap();
+                let mut want_v = vec![0.0; 3 * k * frames];
+                rotate(&gy, &vecs, k, sf, &mut want_v).unwrap();
+                let (mut oq, mut ov) = (vec![0.0; 4 * frames], vec![0.0; 3 * k * frames]);
+                canonicalize_with_vectors(&quat, &vecs, k, &d, conv, &mut oq, &mut ov).unwrap();
+                let mut cq = vec![0.0; 4 * frames];
+                canonicalize(&quat, &d, conv, &mut cq).unwrap();
+                let mut tv = vec![0.0; 3 * k * frames];
+                to_invariant(&quat, &vecs, k, &d, conv, &mut tv).unwrap();
+                assert_eq!(oq, cq);
+                assert_eq!(ov, tv);
+                for (a, b) in oq.iter().zip(&want_q).chain(ov.iter().zip(&want_v)) {
+                    assert!((a - b).abs() < 1e-14, "{a} vs {b} ({up:?}, sf {sf})");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn fused_kernels_report_the_first_bad_frame() {
+        let (frames, k) = (100, 5);
+        let d = Direction::new([1.0, 0.0, 0.0], Up::Y).unwrap();
+        let cases: [(Option<usize>, Option<usize>, &str); 4] = [
+            (Some(40), None, "quat[40] has zero norm"),
+            (
+                None,
+                Some(33),
+                "vectors[167] is not finite (NaN or infinity)",
+            ),
+            (
+                Some(35),
+                Some(34),
+                "vectors[172] is not finite (NaN or infinity)",
+            ),
+            (Some(34), Some(35), "quat[34] has zero norm"),
+        ];
+        for (bad_q, bad_v, msg) in cases {
+            let mut quat = noise(4 * frames, 3);
+            let mut vecs = noise(3 * k * frames, 5);
+            if let Some(f) = bad_q {
+                quat[4 * f..4 * f + 4].fill(0.0);
+            }
+            if let Some(f) = bad_v {
+                vecs[3 * (k * f + 2) + 1] = f64::INFINITY;
+            }
+            let (mut oq, mut ov) = (vec![0.0; 4 * frames], vec![0.0; 3 * k * frames]);
+            let e = canonicalize_with_vectors(&quat, &vecs, k, &d, Y, &mut oq, &mut ov);
+            assert_eq!(e.unwrap_err().to_string(), msg);
+            let e = to_invariant(&quat, &vecs, k, &d, Y, &mut ov);
+            assert_eq!(e.unwrap_err().to_string(), msg);
+        }
+    }
+
+    #[test]
+    fn streamed_outputs_equal_cached_ones() {
+        // 69 MB of f64 output takes the non-temporal path; the output slice is offset by one
+        // element so the unaligned head and tail are exercised too.
+        let (frames, k) = (120_000, 24);
+        let quat = noise(4 * frames, 1);
+        let vecs = noise(3 * k * frames, 2);
+        let conv = Conventions {
+            up: Up::Z,
+            scalar_first: false,
+        };
+        let d = Direction::new([1.0, 0.0, 0.0], Up::Z).unwrap();
+        let mut big = vec![0.0; 3 * k * frames + 1];
+        to_invariant(&quat, &vecs, k, &d, conv, &mut big[1..]).unwrap();
+        let stride = 3 * k;
+        for r0 in (0..frames).step_by(9_973) {
+            let n = 40.min(frames - r0);
+            let mut small = vec![0.0; stride * n];
+            let (q, v) = (
+                &quat[4 * r0..4 * (r0 + n)],
+                &vecs[stride * r0..stride * (r0 + n)],
+            );
+            to_invariant(q, v, k, &d, conv, &mut small).unwrap();
+            assert_eq!(&big[1 + stride * r0..1 + stride * (r0 + n)], &small[..]);
         }
     }
 }
