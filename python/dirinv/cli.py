@@ -122,11 +122,25 @@ def _read(path: Path, up: Optional[str]):
 
 def _report_failure(path: Path, err: BaseException, prog: Progress) -> None:
     """One line on stderr: the file and the reason (the reason names the line if it can)."""
-    text = str(err) or type(err).__name__
+    if isinstance(err, OSError) and err.strerror:
+        text = err.strerror[:1].lower() + err.strerror[1:]  # "no such file or directory"
+    else:
+        text = str(err) or type(err).__name__
     where = str(path)
     msg = text if text.startswith(where) else f"{where}: {text}"
     lead = "\n" if prog.enabled and prog.done else ""
     print(f"{lead}error: {msg}", file=sys.stderr)
+
+
+def _make_dir(path: Path, flag: str) -> bool:
+    """Create an output folder; on failure say why on stderr and return False."""
+    try:
+        path.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        reason = "a file of that name exists" if path.exists() else (e.strerror or str(e)).lower()
+        print(f"error: {flag} {path}: cannot create the folder: {reason}", file=sys.stderr)
+        return False
+    return True
 
 
 def _fmt_vec(v: Iterable[float]) -> str:
@@ -173,22 +187,23 @@ def analyze_motion(motion: Any, min_clearance_deg: float = 30.0) -> Dict[str, An
 def _print_table(rows: List[Dict[str, Any]], min_clearance_deg: float) -> None:
     head = (
         f"{'clip':28s} {'frames':>6s} {'sec':>6s} | {'X':>5s} {'Y':>5s} {'Z':>5s} "
-        f"{'face':>5s} | {'auto (rule)':28s} | {'exact optimum':30s}"
+        f"{'face':>5s} | {'auto (rule)':15s} | {'exact optimum':30s}"
     )
     print("min clearance over the clip, degrees (0 = singular frame)")
-    print(head)
-    print("-" * len(head))
+    print(head.rstrip())
+    print("-" * len(head.rstrip()))
     for r in rows:
         auto = r["auto"]
         ex = r["exact"]
         flag = "  !! facing near-singular" if r["facing_near_singular"] else ""
         auto_txt = f"{auto['clearance_deg']:5.1f} ({auto['rule']})"
         ex_txt = f"{ex['clearance_deg']:5.1f} {_fmt_vec(ex['direction'])}"
-        print(
+        line = (
             f"{r['clip'][:28]:28s} {r['frames']:6d} {r['duration_s']:6.2f} | "
             f"{r['clearance_x_deg']:5.1f} {r['clearance_y_deg']:5.1f} {r['clearance_z_deg']:5.1f} "
-            f"{r['clearance_facing_deg']:5.1f} | {auto_txt:28s} | {ex_txt:30s}{flag}"
+            f"{r['clearance_facing_deg']:5.1f} | {auto_txt:15s} | {ex_txt:30s}{flag}"
         )
+        print(line.rstrip())
     print(
         f"\nflagged: facing clearance < {min_clearance_deg:g} deg. 'auto' keeps the facing axis, "
         "else the lateral axis, if clear enough, else the exact optimum."
@@ -214,6 +229,14 @@ def _plots(motion: Any, path: Path, out_dir: Path, row: Dict[str, Any]) -> Dict[
 def cmd_analyze(args: argparse.Namespace) -> int:
     from .samples import samples
 
+    if not 0.0 <= args.min_clearance <= 90.0:
+        print(
+            f"error: --min-clearance must be between 0 and 90 degrees, got {args.min_clearance:g}",
+            file=sys.stderr,
+        )
+        return 2
+    if args.plot is not None and not _make_dir(args.plot, "--plot"):
+        return 2
     paths = collect_paths(args.paths) if args.paths else samples()
     if not paths:
         print("error: no motion files found", file=sys.stderr)
@@ -247,12 +270,21 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 def cmd_features(args: argparse.Namespace) -> int:
     from .features import features
 
+    if args.direction not in ("auto", "exact"):
+        from ._conventions import parse_direction
+
+        try:
+            parse_direction(args.direction, "direction")
+        except (TypeError, ValueError) as e:
+            print(f"error: --direction: {e}", file=sys.stderr)
+            return 2
     paths = collect_paths(args.paths)
     if not paths:
         print("error: no motion files found", file=sys.stderr)
         return 2
     out_dir: Path = args.out
-    out_dir.mkdir(parents=True, exist_ok=True)
+    if not _make_dir(out_dir, "--out"):
+        return 2
     failures = 0
     prog = Progress(len(paths), "features")
     written = []
