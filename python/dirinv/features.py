@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
@@ -485,7 +486,12 @@ def _is_facing(direction: Any, motion: Any, kind: str) -> bool:
 def _check_motion(motion: Any) -> None:
     for attr in ("root_pos", "local_quat", "joint_names", "global_quat", "global_positions"):
         if not hasattr(motion, attr):
-            raise TypeError(f"`motion` must be a dirinv.Motion, got {type(motion).__name__}.")
+            hint = ""
+            if isinstance(motion, (str, os.PathLike)):
+                hint = " (a path: read it first with dirinv.read_motion(path))"
+            elif isinstance(motion, np.ndarray) or isinstance(motion, (list, tuple)):
+                hint = " (features need a skeleton, not just quaternions: build a dirinv.Motion)"
+            raise TypeError(f"`motion` must be a dirinv.Motion, got {type(motion).__name__}{hint}.")
 
 
 def features(

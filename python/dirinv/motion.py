@@ -25,6 +25,35 @@ PathLike = Union[str, "Path"]
 _FORMAT = "dirinv.Motion/1"
 
 
+def _numbers(x: Any, what: str) -> np.ndarray:
+    """``x`` as a real-valued array (ints and bools allowed), else a TypeError naming it."""
+    try:
+        a = np.asarray(x)
+    except (TypeError, ValueError) as e:
+        raise TypeError(f"`{what}` must be an array of numbers: {e}") from None
+    if a.dtype.kind not in "biuf":
+        raise TypeError(f"`{what}` must hold real numbers, got dtype {a.dtype}.")
+    return a
+
+
+def _check_rows(a: np.ndarray, what: str, quat: bool) -> None:
+    """The first non-finite (or, for quaternions, zero-norm) row, named by its index."""
+    if a.size == 0:
+        return
+    finite = np.isfinite(a).all(axis=-1)
+    if not finite.all():
+        idx = tuple(int(i) for i in np.argwhere(~finite)[0])
+        raise ValueError(f"{what}[{', '.join(map(str, idx))}] is not finite (NaN or infinity).")
+    if quat:
+        zero = ~np.any(a != 0, axis=-1)
+        if zero.any():
+            idx = tuple(int(i) for i in np.argwhere(zero)[0])
+            raise ValueError(
+                f"{what}[{', '.join(map(str, idx))}] has zero norm; every joint rotation must "
+                "be a non-zero quaternion."
+            )
+
+
 @dataclasses.dataclass(eq=False)
 class Motion:
     """A skeleton and its animation.
@@ -82,13 +111,20 @@ class Motion:
     local_pos: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
+        if isinstance(self.joint_names, (str, bytes)):
+            raise TypeError(
+                f"`joint_names` must be a list of joint names, got a string {self.joint_names!r}."
+            )
         self.joint_names = [str(n) for n in self.joint_names]
-        self.parents = np.asarray(self.parents, dtype=np.int64).reshape(-1)
         J = len(self.joint_names)
-        if self.parents.shape != (J,):
-            raise ValueError(f"`parents` has {self.parents.shape[0]} entries for {J} joints.")
         if J == 0:
             raise ValueError("A Motion needs at least one joint (the root).")
+        parents = _numbers(self.parents, "parents").reshape(-1)
+        if parents.shape != (J,):
+            raise ValueError(f"`parents` has {parents.shape[0]} entries for {J} joints.")
+        if not np.array_equal(parents, np.round(parents)):
+            raise ValueError(f"`parents` must hold integer joint indices, got {parents.tolist()}.")
+        self.parents = parents.astype(np.int64)
         if self.parents[0] != -1:
             raise ValueError("`parents[0]` must be -1: joint 0 is the root.")
         for j in range(1, J):
@@ -97,13 +133,21 @@ class Motion:
                     f"`parents[{j}]` = {self.parents[j]}: every joint's parent must come "
                     f"before it (joint {self.joint_names[j]!r})."
                 )
-        self.offsets = np.asarray(self.offsets, dtype=np.float64).reshape(J, 3)
-        self.frame_time = float(self.frame_time)
+        offsets = _numbers(self.offsets, "offsets").astype(np.float64)
+        if offsets.shape != (J, 3):
+            raise ValueError(f"Expected `offsets` to have shape ({J}, 3), got {offsets.shape}.")
+        self.offsets = offsets
+        try:
+            self.frame_time = float(self.frame_time)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"`frame_time` must be a number of seconds, got {self.frame_time!r}."
+            ) from None
         if not (self.frame_time > 0 and np.isfinite(self.frame_time)):
             raise ValueError(f"`frame_time` must be positive, got {self.frame_time}.")
         self.up = parse_up(self.up)
-        self.root_pos = np.asarray(self.root_pos)
-        self.local_quat = np.asarray(self.local_quat)
+        self.root_pos = _numbers(self.root_pos, "root_pos")
+        self.local_quat = _numbers(self.local_quat, "local_quat")
         if self.local_quat.ndim != 3 or self.local_quat.shape[1:] != (J, 4):
             raise ValueError(
                 f"Expected `local_quat` to have shape (T, {J}, 4), got {self.local_quat.shape}."
@@ -113,8 +157,10 @@ class Motion:
             raise ValueError(
                 f"Expected `root_pos` to have shape ({T}, 3), got {self.root_pos.shape}."
             )
+        _check_rows(self.local_quat, "local_quat", quat=True)
+        _check_rows(self.root_pos, "root_pos", quat=False)
         if self.local_pos is not None:
-            self.local_pos = np.asarray(self.local_pos)
+            self.local_pos = _numbers(self.local_pos, "local_pos")
             if self.local_pos.shape != (T, J, 3):
                 raise ValueError(
                     f"Expected `local_pos` to have shape ({T}, {J}, 3), got {self.local_pos.shape}."

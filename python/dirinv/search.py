@@ -353,6 +353,11 @@ def _threshold(min_clearance: Any) -> float:
         ) from None
     if not math.isfinite(v):
         raise ValueError(f"`min_clearance` must be finite, got {v}.")
+    if not 0.0 <= v <= math.pi / 2:
+        raise ValueError(
+            f"`min_clearance` must be an angle in [0, pi/2] radians, got {v:g}"
+            + (f"; for {v:g} degrees pass np.radians({v:g})." if 0 < v <= 90 else ".")
+        )
     return v
 
 
