@@ -4,15 +4,31 @@ from __future__ import annotations
 
 import doctest
 import importlib
+import inspect
 
 import pytest
 
-MODULES = ["dirinv._api", "dirinv.reference", "dirinv.samples", "dirinv.motion"]
+MODULES = [
+    "dirinv._api",
+    "dirinv.reference",
+    "dirinv.samples",
+    "dirinv.motion",
+    "dirinv.io",
+    "dirinv.search",
+    "dirinv.features",
+    "dirinv.plot",
+]
+
+
+def _import(name):
+    if name == "dirinv.plot":
+        pytest.importorskip("matplotlib")
+    return importlib.import_module(name)
 
 
 @pytest.mark.parametrize("name", MODULES)
 def test_docstring_examples(name):
-    module = importlib.import_module(name)
+    module = _import(name)
     finder = doctest.DocTestFinder(exclude_empty=True)
     runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
     tests = [t for t in finder.find(module, name) if t.examples]
@@ -32,3 +48,26 @@ def test_every_public_function_has_an_example():
         assert ">>>" in doc, f"dirinv.{fname} has no runnable example"
         for section in ("Parameters", "Returns", "Examples"):
             assert section in doc, f"dirinv.{fname} docstring lacks {section}"
+
+
+def test_every_exported_function_has_an_example():
+    """Everything ``dirinv`` exports (and ``dirinv.plot``'s plotters) shows how it is called."""
+    import dirinv
+
+    objs = {f"dirinv.{n}": getattr(dirinv, n) for n in dirinv.__all__}
+    try:
+        import matplotlib  # noqa: F401
+
+        plot = dirinv.plot
+        objs.update(
+            {f"dirinv.plot.{n}": getattr(plot, n) for n in dir(plot) if n.startswith("plot_")}
+        )
+    except ImportError:
+        pass
+    missing = []
+    for qual, obj in objs.items():
+        if not (inspect.isfunction(obj) or obj is dirinv.Motion):
+            continue  # result classes and Rust builtins (documented in _core.pyi)
+        if ">>>" not in (obj.__doc__ or ""):
+            missing.append(qual)
+    assert not missing, f"no runnable example in: {missing}"
