@@ -131,3 +131,15 @@ def test_motion_constructor_misuse_names_the_argument():
     for kw, exc, msg in cases:
         with pytest.raises(exc, match=msg):
             _motion(**kw)
+
+
+def test_features_npz_metadata_is_self_describing(tmp_path, capsys):
+    rc, out, _ = _main(capsys, "features", SAMPLE, "--out", tmp_path)
+    assert rc == 0
+    z = np.load(out.split()[0])
+    assert z["direction"].shape == (3,) and 0 <= float(z["clearance"]) <= np.pi / 2
+    assert str(z["source"]) == str(Path(SAMPLE).resolve())
+    assert str(z["version"]) == dirinv.__version__
+    conv = str(z["conventions"])
+    for words in ("(x, y, z, w)", "clearance: min over frames", "radians", "up='y'"):
+        assert words in conv

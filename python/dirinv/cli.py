@@ -291,6 +291,7 @@ def cmd_features(args: argparse.Namespace) -> int:
     for p in paths:
         try:
             m = _read(p, args.up)
+            m.source = str(p.resolve())  # provenance that still means something elsewhere
             direction = args.direction
             if direction == "exact":
                 from . import motion_direction

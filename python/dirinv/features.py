@@ -100,7 +100,9 @@ _CONVENTIONS = (
     "yaw_rate[t] = "
     "wrap(theta[t] - theta[t+1]) / dt with theta = dirinv.yaw_angle (positive: "
     "counter-clockwise about +up); root_planar_vel components: (x, z) for up='y', (x, y) "
-    "for up='z'; world forward reference +X"
+    "for up='z'; world forward reference +X; direction: the unit root-frame vector r whose "
+    "yaw is removed; clearance: min over frames of arccos|g_t(r) . up|, radians (0 = a "
+    "singular frame); frame_time in seconds; lengths in the file's units"
 )
 
 
