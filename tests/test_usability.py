@@ -143,3 +143,19 @@ def test_features_npz_metadata_is_self_describing(tmp_path, capsys):
     conv = str(z["conventions"])
     for words in ("(x, y, z, w)", "clearance: min over frames", "radians", "up='y'"):
         assert words in conv
+
+
+def test_analyze_table_says_where_the_plots_went(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    rc, out, _ = _main(capsys, "analyze", SAMPLE, "--plot", tmp_path / "plots")
+    assert rc == 0
+    assert out.splitlines()[-1] == f"plots: 3 PNG files in {tmp_path / 'plots'}"
+    assert len(list((tmp_path / "plots").glob("*.png"))) == 3
+
+
+def test_reconstruction_repr_is_one_line():
+    m = dirinv.read_motion(SAMPLE)
+    r = repr(dirinv.reconstruct(dirinv.features(m, "z")))
+    assert r == f"Reconstruction({m.name!r}, frames={m.num_frames}, joints={m.num_joints}, " + (
+        "kind='dim', dtype=float64)"
+    )

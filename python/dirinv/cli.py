@@ -258,6 +258,9 @@ def cmd_analyze(args: argparse.Namespace) -> int:
         print(json.dumps(rows, indent=2))
     elif rows:
         _print_table(rows, args.min_clearance)
+        n_png = sum(len(r.get("plots", {})) for r in rows)
+        if args.plot is not None:
+            print(f"plots: {n_png} PNG files in {args.plot}")
     if failures:
         print(f"{failures} of {len(paths)} files failed", file=sys.stderr)
         return 1

@@ -964,6 +964,13 @@ class Reconstruction:
         """Root orientations, (T, 4), (x, y, z, w)."""
         return self.global_quat[:, 0]
 
+    def __repr__(self) -> str:
+        T, J = self.global_positions.shape[:2]
+        return (
+            f"Reconstruction({self.features.name!r}, frames={T}, joints={J}, "
+            f"kind={self.features.kind!r}, dtype={self.root_pos.dtype})"
+        )
+
     def to_motion(self) -> Any:
         """A :class:`dirinv.Motion` with the features' skeleton and the reconstructed root
         trajectory and rotations (local rotations ``Q_parent^-1 Q_j``)."""
