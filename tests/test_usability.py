@@ -159,3 +159,18 @@ def test_reconstruction_repr_is_one_line():
     assert r == f"Reconstruction({m.name!r}, frames={m.num_frames}, joints={m.num_joints}, " + (
         "kind='dim', dtype=float64)"
     )
+
+
+def test_convention_arguments_are_checked_even_for_a_motion():
+    m = dirinv.read_motion(SAMPLE)
+    q = m.root_quat
+    for fn in (dirinv.canonicalize, dirinv.clearance, dirinv.motion_direction):
+        for x in (m, q):
+            with pytest.raises(ValueError, match=r"`up` must be"):
+                fn(x, up="q")
+    # bool("False") is True: a string flag must not slip through
+    for x in (m, q, [q, q]):
+        with pytest.raises(TypeError, match=r"`scalar_first` must be True or False"):
+            dirinv.motion_direction(x, scalar_first="False")
+    with pytest.raises(TypeError, match=r"`scalar_first` must be True or False"):
+        dirinv.clearance_report(q, scalar_first="no")

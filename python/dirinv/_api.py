@@ -65,6 +65,7 @@ def _quat_input(quat: Any, up: Any, scalar_first: bool) -> Tuple[np.ndarray, str
         return _floats(quat, "quat", 4), up, sf
     root = getattr(quat, "root_quat", None)
     if root is not None and hasattr(quat, "joint_names"):
+        parse_up(up), parse_flag(scalar_first)  # a Motion's own conventions win; still check
         return float_array(root, "quat", 4), parse_up(getattr(quat, "up", up)), False
     return float_array(quat, "quat", 4), parse_up(up), parse_flag(scalar_first)
 

@@ -32,7 +32,7 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._conventions import float_array, parse_direction, parse_up
+from ._conventions import float_array, parse_direction, parse_flag, parse_up
 
 __all__ = [
     "MotionDirection",
@@ -275,6 +275,7 @@ def _clip(x: Any, where: str, up: Any, scalar_first: bool, facing: Any, lateral:
 
 
 def _clips(quat, up, scalar_first, facing, lateral) -> Tuple[bool, List[_Clip]]:
+    up, scalar_first = parse_up(up), parse_flag(scalar_first)  # checked even for Motions
     if _is_clip_list(quat):
         return True, [
             _clip(q, f"[{i}]", up, scalar_first, facing, lateral) for i, q in enumerate(quat)
