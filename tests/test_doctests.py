@@ -51,7 +51,8 @@ def test_every_public_function_has_an_example():
 
 
 def test_every_exported_function_has_an_example():
-    """Everything ``dirinv`` exports (and ``dirinv.plot``'s plotters) shows how it is called."""
+    """Everything ``dirinv`` exports (and ``dirinv.plot``'s plotters) has Parameters, Returns
+    and a runnable example."""
     import dirinv
 
     objs = {f"dirinv.{n}": getattr(dirinv, n) for n in dirinv.__all__}
@@ -68,6 +69,11 @@ def test_every_exported_function_has_an_example():
     for qual, obj in objs.items():
         if not (inspect.isfunction(obj) or obj is dirinv.Motion):
             continue  # result classes and Rust builtins (documented in _core.pyi)
-        if ">>>" not in (obj.__doc__ or ""):
+        doc = obj.__doc__ or ""
+        if ">>>" not in doc:
             missing.append(qual)
-    assert not missing, f"no runnable example in: {missing}"
+        elif inspect.isfunction(obj):
+            lacks = [s for s in ("Parameters", "Returns", "Examples") if s not in doc]
+            if lacks:
+                missing.append(f"{qual} (no {', '.join(lacks)})")
+    assert not missing, f"incomplete numpydoc docstrings: {missing}"

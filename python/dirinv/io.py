@@ -653,10 +653,19 @@ def read_motion(
     end_sites : bool, default True
         BVH: keep End Sites as joints (see :func:`read_bvh`).
 
+    Returns
+    -------
+    Motion
+        As :func:`read_bvh`, :func:`read_deepmimic` or :meth:`Motion.load` return it:
+        ``local_quat`` (T, J, 4) in (x, y, z, w), ``root_pos`` (T, 3), the rig's ``facing``
+        and ``lateral`` axes.
+
     Raises
     ------
     MotionFileError
         For content no reader recognises or that its reader rejects.
+    OSError
+        When the file cannot be read (missing, a folder, no permission).
 
     Examples
     --------

@@ -16,6 +16,16 @@ _DATA = Path(__file__).parent / "data"
 def samples() -> List[Path]:
     """Paths of the bundled sample motion clips, sorted by name.
 
+    Parameters
+    ----------
+    None
+
+    Returns
+    -------
+    list of pathlib.Path
+        The DeepMimic clips (Y-up, (w, x, y, z) in the file; read them with
+        :func:`dirinv.read_motion`), without the character file.
+
     Examples
     --------
     >>> import dirinv
@@ -30,7 +40,20 @@ def samples() -> List[Path]:
 def sample_path(name: str) -> Path:
     """Path of one bundled file by short or full name ("walk", "humanoid3d_walk.txt", "character").
 
-    Raises ``FileNotFoundError`` listing the available names when there is no such sample.
+    Parameters
+    ----------
+    name : str
+        A clip's short name ("walk", "backflip"), its file name, or "character" (the
+        DeepMimic humanoid skeleton the clips are read with).
+
+    Returns
+    -------
+    pathlib.Path
+
+    Raises
+    ------
+    FileNotFoundError
+        Listing the available names when there is no such sample.
 
     Examples
     --------
