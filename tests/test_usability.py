@@ -174,3 +174,15 @@ def test_convention_arguments_are_checked_even_for_a_motion():
             dirinv.motion_direction(x, scalar_first="False")
     with pytest.raises(TypeError, match=r"`scalar_first` must be True or False"):
         dirinv.clearance_report(q, scalar_first="no")
+
+
+def test_loading_a_file_that_is_not_an_npz(tmp_path):
+    npy = tmp_path / "a.npy"
+    np.save(npy, np.zeros(3))
+    for path in (SAMPLE, npy):
+        with pytest.raises(ValueError, match=r"not a dirinv Motion file \((not an|a single)"):
+            dirinv.Motion.load(path)
+        with pytest.raises(ValueError, match=r"not a dirinv Features file \((not an|a single)"):
+            dirinv.Features.load(path)
+    with pytest.raises(FileNotFoundError):
+        dirinv.Motion.load(tmp_path / "missing.npz")

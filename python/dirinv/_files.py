@@ -59,3 +59,19 @@ def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
             pass
         raise
     return path
+
+
+def open_npz(path: Any, what: str) -> Any:
+    """``np.load(path)`` of an ``.npz`` archive, or a ValueError naming the file and ``what``
+    it should have been (NumPy's own message for a text file talks about pickles)."""
+    import numpy as np
+
+    try:
+        z = np.load(path, allow_pickle=False)
+    except (OSError, ValueError, EOFError) as e:
+        if isinstance(e, (FileNotFoundError, IsADirectoryError, PermissionError)):
+            raise
+        raise ValueError(f"{path}: not a dirinv {what} file (not an .npz archive).") from None
+    if not isinstance(z, np.lib.npyio.NpzFile):
+        raise ValueError(f"{path}: not a dirinv {what} file (a single .npy array, not an .npz).")
+    return z

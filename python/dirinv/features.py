@@ -895,7 +895,9 @@ class Features:
     @classmethod
     def load(cls, path: PathLike) -> Features:
         """Read features written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
+        from ._files import open_npz
+
+        with open_npz(path, "Features") as z:
             if "format" not in z or str(z["format"]) != _FORMAT:
                 raise ValueError(f"{path}: not a dirinv Features file (no format {_FORMAT!r}).")
             direction = z["direction"]

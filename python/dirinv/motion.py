@@ -280,7 +280,9 @@ class Motion:
     @classmethod
     def load(cls, path: PathLike) -> Motion:
         """Read a Motion written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
+        from ._files import open_npz
+
+        with open_npz(path, "Motion") as z:
             if "format" not in z or str(z["format"]) != _FORMAT:
                 raise ValueError(f"{path}: not a dirinv Motion file (no format {_FORMAT!r}).")
             m = cls(
