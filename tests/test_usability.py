@@ -186,3 +186,13 @@ def test_loading_a_file_that_is_not_an_npz(tmp_path):
             dirinv.Features.load(path)
     with pytest.raises(FileNotFoundError):
         dirinv.Motion.load(tmp_path / "missing.npz")
+
+
+@pytest.mark.parametrize("kind, direction", [("gf", "z"), ("gf", "1,0,0"), ("dif", "exact")])
+def test_features_direction_with_gf_or_dif_is_a_usage_error(tmp_path, capsys, kind, direction):
+    args = ["features", SAMPLE, "--out", tmp_path / "o", "--kind", kind]
+    rc, out, err = _main(capsys, *args, "--direction", direction)
+    assert rc == 2 and out == ""
+    assert "--direction applies to --kind dim only" in err
+    rc, out, _ = _main(capsys, *args)
+    assert rc == 0 and out.strip().endswith(".npz")

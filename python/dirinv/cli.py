@@ -273,6 +273,17 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 def cmd_features(args: argparse.Namespace) -> int:
     from .features import features
 
+    # gf takes no direction and dif each rig's own facing axis (features() checks that a
+    # given one equals it, per file): only what can never work is a usage error here.
+    given = not (isinstance(args.direction, str) and args.direction == "auto")
+    if (args.kind == "gf" and given) or (args.kind == "dif" and args.direction == "exact"):
+        print(
+            f"error: --direction applies to --kind dim only ('{args.kind}' uses "
+            + ("each rig's facing axis" if args.kind == "dif" else "no direction")
+            + "); leave it out",
+            file=sys.stderr,
+        )
+        return 2
     if args.direction not in ("auto", "exact"):
         from ._conventions import parse_direction
 
