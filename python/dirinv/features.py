@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple, Union
 
@@ -99,7 +100,9 @@ _CONVENTIONS = (
     "yaw_rate[t] = "
     "wrap(theta[t] - theta[t+1]) / dt with theta = dirinv.yaw_angle (positive: "
     "counter-clockwise about +up); root_planar_vel components: (x, z) for up='y', (x, y) "
-    "for up='z'; world forward reference +X"
+    "for up='z'; world forward reference +X; direction: the unit root-frame vector r whose "
+    "yaw is removed; clearance: min over frames of arccos|g_t(r) . up|, radians (0 = a "
+    "singular frame); frame_time in seconds; lengths in the file's units"
 )
 
 
@@ -485,7 +488,12 @@ def _is_facing(direction: Any, motion: Any, kind: str) -> bool:
 def _check_motion(motion: Any) -> None:
     for attr in ("root_pos", "local_quat", "joint_names", "global_quat", "global_positions"):
         if not hasattr(motion, attr):
-            raise TypeError(f"`motion` must be a dirinv.Motion, got {type(motion).__name__}.")
+            hint = ""
+            if isinstance(motion, (str, os.PathLike)):
+                hint = " (a path: read it first with dirinv.read_motion(path))"
+            elif isinstance(motion, np.ndarray) or isinstance(motion, (list, tuple)):
+                hint = " (features need a skeleton, not just quaternions: build a dirinv.Motion)"
+            raise TypeError(f"`motion` must be a dirinv.Motion, got {type(motion).__name__}{hint}.")
 
 
 def features(
@@ -887,7 +895,9 @@ class Features:
     @classmethod
     def load(cls, path: PathLike) -> Features:
         """Read features written by :meth:`save`."""
-        with np.load(path, allow_pickle=False) as z:
+        from ._files import open_npz
+
+        with open_npz(path, "Features") as z:
             if "format" not in z or str(z["format"]) != _FORMAT:
                 raise ValueError(f"{path}: not a dirinv Features file (no format {_FORMAT!r}).")
             direction = z["direction"]
@@ -955,6 +965,13 @@ class Reconstruction:
     def root_quat(self) -> np.ndarray:
         """Root orientations, (T, 4), (x, y, z, w)."""
         return self.global_quat[:, 0]
+
+    def __repr__(self) -> str:
+        T, J = self.global_positions.shape[:2]
+        return (
+            f"Reconstruction({self.features.name!r}, frames={T}, joints={J}, "
+            f"kind={self.features.kind!r}, dtype={self.root_pos.dtype})"
+        )
 
     def to_motion(self) -> Any:
         """A :class:`dirinv.Motion` with the features' skeleton and the reconstructed root
