@@ -344,6 +344,9 @@ pub struct GridFound {
     pub index: usize,
 }
 
+/// The largest lattice [`grid`] accepts (finer than 1e-4 rad; `exact` is the tool beyond).
+pub const MAX_SAMPLES: usize = u32::MAX as usize;
+
 /// Frames per block between two abandonment checks of the scan.
 const BLOCK: usize = 512;
 
@@ -374,18 +377,36 @@ pub fn grid(p: &UpPoints, samples: usize, accel: GridAccel) -> Result<GridFound>
     if samples == 0 {
         return Err(Error::Invalid("`samples` must be at least 1".into()));
     }
+    if samples > MAX_SAMPLES {
+        return Err(Error::Invalid(format!(
+            "`samples` must be at most {MAX_SAMPLES}, got {samples} (method=\"exact\" finds \
+             the optimum without a lattice)"
+        )));
+    }
     if p.is_empty() {
         return Err(Error::Invalid("the clip has no frames".into()));
     }
     let h = samples.div_ceil(2);
-    let lattice: Vec<[f64; 3]> = (0..h).map(|i| lattice_point(i, samples)).collect();
+    // Small lattices are precomputed; huge ones (user-chosen `samples`) are computed per
+    // candidate rather than allocated, so no `samples` can exhaust memory or overflow.
+    let lattice: Vec<[f64; 3]> = if h <= 1 << 20 {
+        (0..h).map(|i| lattice_point(i, samples)).collect()
+    } else {
+        Vec::new()
+    };
+    let point = |i: usize| {
+        lattice
+            .get(i)
+            .copied()
+            .unwrap_or_else(|| lattice_point(i, samples))
+    };
     let tree = (accel == GridAccel::Tree).then(|| Tree::build(p));
     let best = core::sync::atomic::AtomicU64::new(f64::INFINITY.to_bits());
     let score = |i: usize| -> Option<(f64, usize)> {
         let stop = f64::from_bits(best.load(core::sync::atomic::Ordering::Relaxed));
         let m = match &tree {
-            Some(t) => t.max_abs_dot(lattice[i], stop)?.0,
-            None => scan_candidate(p, lattice[i], stop)?,
+            Some(t) => t.max_abs_dot(point(i), stop)?.0,
+            None => scan_candidate(p, point(i), stop)?,
         };
         // Scores are >= 0, whose IEEE bit patterns order like the numbers.
         best.fetch_min(m.to_bits(), core::sync::atomic::Ordering::Relaxed);
@@ -411,7 +432,7 @@ pub fn grid(p: &UpPoints, samples: usize, accel: GridAccel) -> Result<GridFound>
             .reduce(|| None, pick)
     };
     let (m, i) = winner.ok_or_else(|| Error::Invalid("no candidate was scored".into()))?;
-    let r = lattice[i];
+    let r = point(i);
     let (m2, t) = match &tree {
         Some(tr) => {
             let (m2, t) = tr
@@ -556,16 +577,25 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
     }
     let mut f;
     let mut guard = 0usize;
+    // The refuted facet whose normal scored best: the answer if none can be certified.
+    let mut fallback: Option<(f64, u32)> = None;
     loop {
-        f = hull
-            .nearest_facet()
-            .ok_or_else(|| Error::Invalid("internal: empty hull".into()))?;
+        let Some(top) = hull.nearest_facet() else {
+            f = fallback
+                .ok_or_else(|| Error::Invalid("internal: empty hull".into()))?
+                .1;
+            break;
+        };
+        f = top;
         let fa = hull.facets[f as usize];
         let (m, t) = tree
             .max_abs_dot(fa.n, f64::INFINITY)
             .ok_or_else(|| Error::Invalid("internal: exact query abandoned".into()))?;
         if m <= fa.h + VIOLATION {
             break;
+        }
+        if fallback.is_none_or(|b| m < b.0) {
+            fallback = Some((m, f));
         }
         let v = p.get(t as usize);
         let (v, s) = if dot(fa.n, v) > 0.0 {
@@ -576,8 +606,16 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
         let ok1 = hull.insert(v, (t, s), Some(f));
         let ok2 = hull.insert(neg(v), (t, !s), None);
         guard += 1;
-        if (!ok1 && !ok2) || guard > 4 * n + 64 {
-            break; // Numerically on the hull already: the facet stands.
+        if !ok1 && !ok2 {
+            // Refuted, yet the frame beyond it is on the hull already: a sliver facet
+            // between near-duplicate vertices (1e-13 apart), whose plane is rounding noise.
+            // It was wrongly accepted before (clearance ~0 where pi/3 was possible); now it
+            // leaves the queue and the next nearest facet is tried.
+            hull.skip_nearest();
+        }
+        if guard > 4 * n + 64 {
+            f = fallback.map_or(f, |b| b.1);
+            break;
         }
     }
     // Polish: the plane through the facet's original (unquantised) vertices.

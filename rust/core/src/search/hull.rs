@@ -346,6 +346,12 @@ impl Hull {
         None
     }
 
+    /// Removes the facet [`Hull::nearest_facet`] returned from the queue (it stays in the
+    /// hull), so that the next call returns the next nearest one.
+    pub(crate) fn skip_nearest(&mut self) {
+        self.heap.pop();
+    }
+
     /// Number of vertices.
     pub(crate) fn num_vertices(&self) -> usize {
         self.vq.len()

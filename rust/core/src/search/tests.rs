@@ -263,3 +263,51 @@ fn near_degenerate_clips_stay_near_optimal() {
         assert!(e.found.clearance > core::f64::consts::FRAC_PI_2 - 2.0 * spread - 1e-9);
     }
 }
+
+/// A few distinct frames, each repeated with 1e-12 jitter: the hull grows sliver facets
+/// between near-duplicate vertices whose planes are rounding noise. `exact` used to accept
+/// such a facet when no frame could be inserted beyond it, returning clearance ~1e-12 where
+/// the grid finds ~1 rad. Its answer must never lose to the grid's.
+#[test]
+fn near_duplicate_frames_do_not_fool_exact() {
+    let mut rng = Rng(42);
+    for case in 0..60 {
+        let k = 2 + case % 4;
+        let base: Vec<[f64; 3]> = (0..k).map(|_| rng.normal3()).collect();
+        let v: Vec<[f64; 3]> = (0..300)
+            .map(|i| {
+                let b = base[i % k];
+                let j = rng.normal3();
+                [
+                    b[0] + 1e-12 * j[0],
+                    b[1] + 1e-12 * j[1],
+                    b[2] + 1e-12 * j[2],
+                ]
+            })
+            .collect();
+        let p = UpPoints::from_vectors(&v).unwrap();
+        let e = exact(&p, [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).unwrap();
+        let g = grid(&p, 2048, GridAccel::Tree).unwrap();
+        assert!(
+            e.found.clearance >= g.found.clearance - 1e-9,
+            "case {case}: exact {} ({:?}) < grid {}",
+            e.found.clearance,
+            e.case,
+            g.found.clearance
+        );
+    }
+}
+
+#[test]
+fn grid_rejects_absurd_sample_counts() {
+    let p = UpPoints::from_vectors(&[[0.0, 1.0, 0.0]]).unwrap();
+    let e = grid(&p, MAX_SAMPLES + 1, GridAccel::Scan).unwrap_err();
+    assert!(e.to_string().contains("at most"), "{e}");
+    // Beyond the precomputed table the lattice points are computed on the fly: same answer.
+    let n = (1 << 21) + 5;
+    let g = grid(&p, n, GridAccel::Tree).unwrap();
+    assert_eq!(g.found.direction, {
+        let [x, y, z] = lattice_point(g.index, n);
+        [x + 0.0, y + 0.0, z + 0.0]
+    });
+}
