@@ -801,11 +801,19 @@ pub fn parse(data: &[u8]) -> Result<Bvh, ParseError> {
     }
 
     // Without channels no line has to exist per frame: bound what `Frames:` may ask for.
+    // With channels the frame lines bound it (the file holds them); without, a tiny file
+    // could ask for gigabytes of identity rotations, so the bound is far lower.
     const MAX_VALUES: usize = 1 << 34;
+    const MAX_VALUES_NO_CHANNELS: usize = 1 << 24;
+    let max_values = if plan.ncols == 0 {
+        MAX_VALUES_NO_CHANNELS
+    } else {
+        MAX_VALUES
+    };
     let quat_len = t_count
         .checked_mul(j_count)
         .and_then(|n| n.checked_mul(4))
-        .filter(|&n| n <= MAX_VALUES)
+        .filter(|&n| n <= max_values)
         .ok_or_else(|| {
             ParseError::new(
                 h.frames_line,
@@ -814,10 +822,23 @@ pub fn parse(data: &[u8]) -> Result<Bvh, ParseError> {
         })?;
 
     // Parse and convert, in parallel over blocks of frames.
-    let mut local_quat = vec![0.0f64; quat_len];
-    let mut root_pos = vec![0.0f64; t_count * 3];
+    // Fallible allocations: a `Frames:` count too large for this machine is an error, not an
+    // abort of the process.
+    let zeros = |n: usize| -> Result<Vec<f64>, ParseError> {
+        let mut v = Vec::new();
+        v.try_reserve_exact(n).map_err(|_| {
+            ParseError::new(
+                h.frames_line,
+                format!("{t_count} frames of {j_count} joints is too large to hold in memory"),
+            )
+        })?;
+        v.resize(n, 0.0);
+        Ok(v)
+    };
+    let mut local_quat = zeros(quat_len)?;
+    let mut root_pos = zeros(t_count * 3)?;
     let mut local_pos = if with_local_pos {
-        vec![0.0f64; t_count * j_count * 3]
+        zeros(t_count * j_count * 3)?
     } else {
         Vec::new()
     };
@@ -1016,6 +1037,10 @@ mod tests {
         assert_eq!(e.line, 8);
         let ok = parse(s.replace("99999999999999999", "3").as_bytes()).unwrap();
         assert_eq!(ok.local_quat, [0.0, 0.0, 0.0, 1.0].repeat(3));
+        // A 90-byte file must not allocate (and fill) gigabytes of identity rotations.
+        let e = err(&s.replace("99999999999999999", "1000000000"));
+        assert_eq!(e.line, 8);
+        assert!(e.message.contains("too large"), "{}", e.message);
     }
 
     #[test]

@@ -7,8 +7,8 @@
 
 use dirinv_core::search::{self as core_search, Found, GridAccel, UpPoints};
 use dirinv_core::{Conventions, Error};
-use numpy::PyReadonlyArray1;
-use pyo3::exceptions::PyValueError;
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
+use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyList;
 use rayon::prelude::*;
@@ -157,11 +157,19 @@ fn search_clips<'py>(
     };
     let mut a64: Vec<(usize, PyReadonlyArray1<'py, f64>)> = Vec::new();
     let mut a32: Vec<(usize, PyReadonlyArray1<'py, f32>)> = Vec::new();
+    // `cast` + `try_readonly`, not `extract`: rust-numpy's `extract` panics when the array
+    // is borrowed for writing (e.g. the `out` of another thread's call with the GIL
+    // released); that is a ValueError here.
+    let busy = |e: numpy::BorrowError| {
+        PyValueError::new_err(format!(
+            "cannot use `quat`: {e} (in use by another thread's call?)"
+        ))
+    };
     for (i, c) in clips.iter().enumerate() {
-        if let Ok(a) = c.extract::<PyReadonlyArray1<f64>>() {
-            a64.push((i, a));
-        } else if let Ok(a) = c.extract::<PyReadonlyArray1<f32>>() {
-            a32.push((i, a));
+        if let Ok(a) = c.cast::<PyArray1<f64>>() {
+            a64.push((i, a.try_readonly().map_err(busy)?));
+        } else if let Ok(a) = c.cast::<PyArray1<f32>>() {
+            a32.push((i, a.try_readonly().map_err(busy)?));
         } else {
             return Err(dtype_error("quat"));
         }
@@ -200,13 +208,23 @@ fn search_clips<'py>(
 /// The `n` directions of the symmetric spherical Fibonacci lattice as a flat list of
 /// 3 * n floats (x0, y0, z0, x1, ...).
 #[pyfunction]
-fn fibonacci_sphere(py: Python<'_>, n: usize) -> Vec<f64> {
+fn fibonacci_sphere(py: Python<'_>, n: usize) -> PyResult<Vec<f64>> {
+    // A fallible allocation: a huge `n` is a MemoryError, not a capacity-overflow panic or
+    // an abort of the process.
+    let mut out: Vec<f64> = Vec::new();
+    n.checked_mul(3)
+        .and_then(|len| out.try_reserve_exact(len).ok())
+        .ok_or_else(|| {
+            PyMemoryError::new_err(format!(
+                "cannot allocate {n} lattice points (`n` too large)"
+            ))
+        })?;
     py.detach(|| {
-        core_search::fibonacci_sphere(n)
-            .into_iter()
-            .flatten()
-            .collect()
-    })
+        for i in 0..n {
+            out.extend_from_slice(&core_search::lattice_point(i, n));
+        }
+    });
+    Ok(out)
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
