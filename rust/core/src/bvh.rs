@@ -762,6 +762,9 @@ pub fn parse(data: &[u8]) -> Result<Bvh, ParseError> {
     let mut pos = lx.pos;
     let mut number = lx.line;
     let mut last_line = h.frame_time_line;
+    // A frame count that does not match is reported only if the frame lines before it are
+    // fine, so the error is always the first bad line of the file.
+    let mut count_error: Option<ParseError> = None;
     while pos < data.len() {
         let end = data[pos..]
             .iter()
@@ -770,13 +773,14 @@ pub fn parse(data: &[u8]) -> Result<Bvh, ParseError> {
         let text = &data[pos..end];
         if !is_blank(text) {
             if lines.len() == t_count {
-                return Err(ParseError::new(
+                count_error = Some(ParseError::new(
                     number,
                     format!(
                         "more frame lines than the {t_count} declared by 'Frames:' on line {}",
                         h.frames_line
                     ),
                 ));
+                break;
             }
             lines.push(Line {
                 start: pos,
@@ -789,7 +793,7 @@ pub fn parse(data: &[u8]) -> Result<Bvh, ParseError> {
         number += 1;
     }
     if lines.len() < t_count && plan.ncols > 0 {
-        return Err(ParseError::new(
+        count_error = Some(ParseError::new(
             last_line,
             format!(
                 "the file ends after {} of the {t_count} frames declared by 'Frames:' on line {} \
@@ -799,6 +803,12 @@ pub fn parse(data: &[u8]) -> Result<Bvh, ParseError> {
             ),
         ));
     }
+    // With a count error, only the lines present are parsed (for an earlier bad line).
+    let t_count = if count_error.is_some() {
+        lines.len()
+    } else {
+        t_count
+    };
 
     // Without channels no line has to exist per frame: bound what `Frames:` may ask for.
     // With channels the frame lines bound it (the file holds them); without, a tiny file
@@ -888,7 +898,7 @@ pub fn parse(data: &[u8]) -> Result<Bvh, ParseError> {
             .filter_map(Result::err)
             .min_by_key(|e: &ParseError| e.line)
     };
-    if let Some(e) = first_error {
+    if let Some(e) = first_error.or(count_error) {
         return Err(e);
     }
 
@@ -1041,6 +1051,18 @@ mod tests {
         let e = err(&s.replace("99999999999999999", "1000000000"));
         assert_eq!(e.line, 8);
         assert!(e.message.contains("too large"), "{}", e.message);
+    }
+
+    #[test]
+    fn bad_line_before_a_count_error_comes_first() {
+        // Truncated file whose first frame line is bad: the bad line is the first problem.
+        let e = err(&SMALL.replace("1 2 3 90 0 0 0 0 0\n4 5 6 0 90 0 0 0 45\n", "1 2 x\n"));
+        assert_eq!(e.line, 19);
+        assert!(e.message.contains("bad number"), "{}", e.message);
+        // One line too many, after a line with too few numbers.
+        let e = err(&SMALL.replace("4 5 6 0 90 0 0 0 45\n", "4 5 6\n7 8 9 1 2 3 4 5 6\n"));
+        assert_eq!(e.line, 20);
+        assert_eq!(e.message, "expected 9 numbers, got 3");
     }
 
     #[test]
