@@ -76,3 +76,17 @@ def test_bvh_without_channels_and_huge_frame_count_is_an_error():
     with pytest.raises(_core.BvhParseError, match="too large") as e:
         _core.parse_bvh(s)
     assert e.value.args[1] == 8
+
+
+def test_deepmimic_fast_path_takes_only_the_top_level_frames_key():
+    # The first `"Frames":` anywhere used to be taken, even inside a nested object.
+    arr = _core.deepmimic_frames(b'{"Info": {"Frames": [[9, 9]]}, "Frames": [[1, 2]]}')
+    assert arr.tolist() == [[1.0, 2.0]]
+    # Not JSON (repeated key, truncated, non-JSON numbers): the JSON route decides.
+    for bad in (
+        b'{"Frames": [[9]], "Frames": [[1]]}',
+        b'{"Frames": [[1, 2]]',
+        b'{"Frames": [[.5, +1]]}',
+        b'{"Frames": [[007]]}',
+    ):
+        assert _core.deepmimic_frames(bad) is None, bad

@@ -27,20 +27,83 @@ fn skip_ws(t: &[u8], mut i: usize) -> usize {
     i
 }
 
+/// `true` if `t` is a JSON number: `-?(0|[1-9][0-9]*)(.[0-9]+)?([eE][+-]?[0-9]+)?`.
+/// (`scan_decimal` also takes `+1`, `.5`, `5.` and `007`, which `json` rejects.)
+fn is_json_number(t: &[u8]) -> bool {
+    let mut i = usize::from(t.first() == Some(&b'-'));
+    let digits = |i: &mut usize| {
+        let s = *i;
+        while *i < t.len() && t[*i].is_ascii_digit() {
+            *i += 1;
+        }
+        *i - s
+    };
+    let s = i;
+    if digits(&mut i) == 0 || (t[s] == b'0' && i - s > 1) {
+        return false;
+    }
+    if i < t.len() && t[i] == b'.' {
+        i += 1;
+        if digits(&mut i) == 0 {
+            return false;
+        }
+    }
+    if i < t.len() && (t[i] | 0x20) == b'e' {
+        i += 1;
+        if i < t.len() && (t[i] == b'+' || t[i] == b'-') {
+            i += 1;
+        }
+        if digits(&mut i) == 0 {
+            return false;
+        }
+    }
+    i == t.len()
+}
+
+/// The position just after the `:` of the one `"Frames"` key of the top-level object, or
+/// `None` if there is no such key, more than one, or the brackets do not balance (strings
+/// and escapes are skipped, so `"Frames"` inside a value or a nested object never counts).
+fn top_level_frames(data: &[u8]) -> Option<usize> {
+    const KEY: &[u8] = b"\"Frames\"";
+    let (mut depth, mut i, mut found) = (0usize, 0usize, None);
+    while i < data.len() {
+        match data[i] {
+            b'"' => {
+                let s = i;
+                i += 1;
+                while i < data.len() && data[i] != b'"' {
+                    i += if data[i] == b'\\' { 2 } else { 1 };
+                }
+                if i >= data.len() {
+                    return None;
+                }
+                if depth == 1 && &data[s..=i] == KEY {
+                    let j = skip_ws(data, i + 1);
+                    if data.get(j) == Some(&b':') {
+                        if found.is_some() {
+                            return None;
+                        }
+                        found = Some(j + 1);
+                    }
+                }
+            }
+            b'{' | b'[' => depth += 1,
+            b'}' | b']' => depth = depth.checked_sub(1)?,
+            _ => {}
+        }
+        i += 1;
+    }
+    if depth != 0 {
+        return None;
+    }
+    found.map(|j| skip_ws(data, j))
+}
+
 /// The `"Frames"` table of a DeepMimic motion file, or `None` when the fast path does not
 /// apply (see the module documentation).
 #[must_use]
 pub fn frames_table(data: &[u8]) -> Option<Table> {
-    const KEY: &[u8] = b"\"Frames\"";
-    let mut from = 0;
-    let mut i = loop {
-        let k = from + data[from..].windows(KEY.len()).position(|w| w == KEY)?;
-        let j = skip_ws(data, k + KEY.len());
-        if data.get(j) == Some(&b':') {
-            break skip_ws(data, j + 1);
-        }
-        from = k + 1;
-    };
+    let mut i = top_level_frames(data)?;
     if data.get(i) != Some(&b'[') {
         return None;
     }
@@ -64,6 +127,9 @@ pub fn frames_table(data: &[u8]) -> Option<Table> {
         if data.get(i) != Some(&b']') {
             loop {
                 let d = scan_decimal(data, i);
+                if !is_json_number(&data[i..d.end]) {
+                    return None;
+                }
                 let v = match d.fast {
                     Some(v) => v,
                     None if d.valid => parse_std(&data[i..d.end])?,
@@ -112,6 +178,15 @@ mod tests {
         assert_eq!((t.rows, t.cols), (2, 3));
         assert_eq!(t.values, [0.5, 1.0, -0.002, 0.5, 2.0, 3.0]);
         assert_eq!(frames_table(b"{\"Frames\": []}").unwrap().rows, 0);
+        // Keys and escaped quotes inside strings do not count; -0, 0.5e+3 are JSON.
+        let t = frames_table(
+            b"{\"Name\": \"a \\\"Frames\\\": [[9]]\", \"Frames\": [[-0, 0.5e+3, 10]]}",
+        )
+        .unwrap();
+        assert_eq!(t.values, [-0.0, 500.0, 10.0]);
+        // A nested "Frames" key is not the table (it used to be taken: the first match).
+        let t = frames_table(b"{\"Info\": {\"Frames\": [[9]]}, \"Frames\": [[1]]}").unwrap();
+        assert_eq!(t.values, [1.0]);
     }
 
     #[test]
@@ -126,6 +201,16 @@ mod tests {
             b"{\"Name\": \"Frames\"}",
             b"{\"Skeleton\": {}}",
             b"",
+            // Not JSON numbers (json.loads rejects them).
+            b"{\"Frames\": [[.5, 1]]}",
+            b"{\"Frames\": [[+1, 1]]}",
+            b"{\"Frames\": [[5., 1]]}",
+            b"{\"Frames\": [[007, 1]]}",
+            b"{\"Frames\": [[1e, 1]]}",
+            // A nested or repeated key, a truncated document.
+            b"{\"Frames\": [[9]], \"Frames\": [[1]]}",
+            b"{\"Frames\": [[1, 2]]",
+            b"{\"Frames\": [[1, 2]]}]",
         ] {
             assert!(
                 frames_table(bad).is_none(),
