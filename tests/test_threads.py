@@ -233,3 +233,10 @@ def test_concurrent_callers_get_their_own_results(restore_threads):
     assert not errors, errors
     for d in dirs:
         assert np.array_equal(got[d], want[d]), d
+
+
+def test_absurd_thread_counts_are_refused(restore_threads):
+    with pytest.raises(ValueError, match="between 0 and 1024"):
+        dirinv.set_num_threads(10**6)
+    with pytest.raises(OverflowError):
+        dirinv.set_num_threads(-1)

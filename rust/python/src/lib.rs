@@ -65,6 +65,12 @@ pub(crate) fn in_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
 /// or `RAYON_NUM_THREADS`).
 #[pyfunction]
 fn set_num_threads(n: usize) -> PyResult<()> {
+    const MAX_THREADS: usize = 1024;
+    if n > MAX_THREADS {
+        return Err(PyValueError::new_err(format!(
+            "`n` must be between 0 and {MAX_THREADS} threads, got {n}"
+        )));
+    }
     let new = if n == 0 {
         None
     } else {
