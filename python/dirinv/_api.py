@@ -123,8 +123,9 @@ def _check_out(out: Any, shape: Tuple[int, ...], dtype: np.dtype, name: str = "o
 def _apart(arr: np.ndarray, *outs: np.ndarray) -> np.ndarray:
     """``arr``, copied if it may share memory with an output (``out=`` an input, in place):
     the core borrows inputs and outputs separately and must never see them overlap."""
-    if any(np.may_share_memory(arr, o) for o in outs):
-        return arr.copy()
+    for o in outs:  # a plain loop: this runs on every call, so no generator
+        if np.may_share_memory(arr, o):
+            return arr.copy()
     return arr
 
 
