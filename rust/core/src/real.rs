@@ -41,6 +41,11 @@ pub trait Real:
     #[must_use]
     fn atan2(self, other: Self) -> Self;
     fn is_finite(self) -> bool;
+    /// `true` if no value of `xs` is NaN or infinite. Checks the exponent bits (all ones
+    /// means NaN or infinity): `(bits & EXP) + EXP_LSB` carries into the sign bit exactly
+    /// then, and an OR over the slice collects it: a few integer operations per SIMD
+    /// register, no floating-point compare in the loop.
+    fn none_special(xs: &[Self]) -> bool;
 
     /// Builds a quaternion from its (x, y, z, w) parts; no normalisation.
     fn quat(x: Self, y: Self, z: Self, w: Self) -> Self::Quat;
@@ -51,7 +56,7 @@ pub trait Real:
 }
 
 macro_rules! impl_real {
-    ($t:ty, $quat:ty, $vec:ty) => {
+    ($t:ty, $quat:ty, $vec:ty, $bits:ty, $exp:expr, $mant_bits:expr) => {
         impl Real for $t {
             type Quat = $quat;
             const ZERO: Self = 0.0;
@@ -83,6 +88,15 @@ macro_rules! impl_real {
                 <$t>::is_finite(self)
             }
             #[inline(always)]
+            fn none_special(xs: &[Self]) -> bool {
+                const EXP: $bits = $exp;
+                const SIGN_SHIFT: u32 = <$bits>::BITS - 1;
+                let acc = xs.iter().fold(0, |acc: $bits, x| {
+                    acc | ((x.to_bits() & EXP) + (1 << $mant_bits))
+                });
+                acc >> SIGN_SHIFT == 0
+            }
+            #[inline(always)]
             fn quat(x: Self, y: Self, z: Self, w: Self) -> Self::Quat {
                 <$quat>::from_xyzw(x, y, z, w)
             }
@@ -99,5 +113,12 @@ macro_rules! impl_real {
     };
 }
 
-impl_real!(f64, glam::DQuat, glam::DVec3);
-impl_real!(f32, glam::Quat, glam::Vec3);
+impl_real!(
+    f64,
+    glam::DQuat,
+    glam::DVec3,
+    u64,
+    0x7ff0_0000_0000_0000,
+    52
+);
+impl_real!(f32, glam::Quat, glam::Vec3, u32, 0x7f80_0000, 23);

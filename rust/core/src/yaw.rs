@@ -592,33 +592,11 @@ fn yaw_rotate_row<T: Real, const Z: bool>(c: T, s: T, v: &[T], o: &mut [T]) {
     }
 }
 
-/// `true` if no value of `xs` is NaN or infinite. For `f32` and `f64` this tests the
-/// exponent bits (all ones means NaN or infinity): `(bits & EXP) + EXP_LSB` carries into the
-/// sign bit exactly then, and an OR over the slice collects it, which vectorises to a few
-/// integer operations per SIMD register. Other types use [`all_finite`].
+/// `true` if no value of `xs` is NaN or infinite: the exponent-bit test of
+/// [`Real::none_special`], which vectorises to a few integer operations per SIMD register.
 #[inline(always)]
 fn no_special<T: Real>(xs: &[T]) -> bool {
-    use core::any::TypeId;
-    if TypeId::of::<T>() == TypeId::of::<f64>() {
-        // SAFETY: `T` is `f64` (checked just above), which has the size, alignment and bit
-        // validity of `u64`.
-        let bits = unsafe { core::slice::from_raw_parts(xs.as_ptr().cast::<u64>(), xs.len()) };
-        const EXP: u64 = 0x7ff0_0000_0000_0000;
-        let acc = bits
-            .iter()
-            .fold(0u64, |acc, &x| acc | ((x & EXP) + (1 << 52)));
-        return acc >> 63 == 0;
-    }
-    if TypeId::of::<T>() == TypeId::of::<f32>() {
-        // SAFETY: `T` is `f32` (checked just above), with the layout of `u32`.
-        let bits = unsafe { core::slice::from_raw_parts(xs.as_ptr().cast::<u32>(), xs.len()) };
-        const EXP: u32 = 0x7f80_0000;
-        let acc = bits
-            .iter()
-            .fold(0u32, |acc, &x| acc | ((x & EXP) + (1 << 23)));
-        return acc >> 31 == 0;
-    }
-    all_finite(xs)
+    T::none_special(xs)
 }
 
 /// Structure-of-arrays scratch of one block of frames: the quaternions (normalised, then
