@@ -5,23 +5,24 @@ from __future__ import annotations
 import doctest
 import importlib
 import inspect
+import pkgutil
 
 import pytest
 
-MODULES = [
-    "dirinv._api",
-    "dirinv.reference",
-    "dirinv.samples",
-    "dirinv.motion",
-    "dirinv.io",
-    "dirinv.search",
-    "dirinv.features",
-    "dirinv.plot",
-]
+import dirinv
+
+# Every module of the package (new ones are picked up by themselves); the plumbing modules
+# hold no user-facing function, so only they may have no example.
+MODULES = sorted(
+    m.name
+    for m in pkgutil.walk_packages(dirinv.__path__, "dirinv.")
+    if m.name not in ("dirinv.__main__", "dirinv._core")
+)
+NO_EXAMPLES = {"dirinv._batch", "dirinv._conventions", "dirinv._files", "dirinv.cli"}
 
 
 def _import(name):
-    if name == "dirinv.plot":
+    if name.startswith("dirinv.plot"):
         pytest.importorskip("matplotlib")
     return importlib.import_module(name)
 
@@ -32,7 +33,10 @@ def test_docstring_examples(name):
     finder = doctest.DocTestFinder(exclude_empty=True)
     runner = doctest.DocTestRunner(optionflags=doctest.NORMALIZE_WHITESPACE)
     tests = [t for t in finder.find(module, name) if t.examples]
-    assert tests, f"{name} has no docstring examples"
+    if name in NO_EXAMPLES:
+        assert not tests or all(t.examples for t in tests)
+    else:
+        assert tests, f"{name} has no docstring examples"
     for test in tests:
         runner.run(test)
     result = runner.summarize(verbose=False)
@@ -40,10 +44,9 @@ def test_docstring_examples(name):
 
 
 def test_every_public_function_has_an_example():
-    import dirinv
-    from dirinv import _api
+    from dirinv import _quat, _yaw
 
-    for fname in _api.__all__:
+    for fname in _yaw.__all__ + _quat.__all__:
         doc = getattr(dirinv, fname).__doc__ or ""
         assert ">>>" in doc, f"dirinv.{fname} has no runnable example"
         for section in ("Parameters", "Returns", "Examples"):
@@ -53,8 +56,6 @@ def test_every_public_function_has_an_example():
 def test_every_exported_function_has_an_example():
     """Everything ``dirinv`` exports (and ``dirinv.plot``'s plotters) has Parameters, Returns
     and a runnable example."""
-    import dirinv
-
     objs = {f"dirinv.{n}": getattr(dirinv, n) for n in dirinv.__all__}
     try:
         import matplotlib  # noqa: F401

@@ -267,7 +267,7 @@ def test_direction_names_are_forgiving_about_case_and_sign():
     assert np.array_equal(dirinv.yaw_angle(q, "-Y"), dirinv.yaw_angle(q, [0, -1, 0]))
 
 
-@pytest.mark.parametrize("up", ["x", "", "yz", None, 1, "-y", b"y"])
+@pytest.mark.parametrize("up", ["x", "", "yz", 1, "-y", b"y"])
 def test_bad_up(up):
     msg = re.escape('`up` must be "y" or "z", got ' + repr(up))
     for call in QUAT_CALLS.values():
@@ -275,6 +275,20 @@ def test_bad_up(up):
             continue  # no `up` argument
         with pytest.raises(ValueError, match=msg):
             call(np.array([IDENT]), up=up)
+
+
+def test_up_none_is_y_for_arrays():
+    q = np.array([[0.1, 0.7, 0.2, 0.6], [0.5, -0.1, 0.3, 0.8]])
+    for call in QUAT_CALLS.values():
+        if call is QUAT_CALLS["multiply a"] or call is QUAT_CALLS["rotate"]:
+            continue
+        want = call(q, up="y")
+        for got in (call(q, up=None), call(q)):
+            if isinstance(want, tuple):
+                for a, b in zip(got, want):
+                    np.testing.assert_array_equal(a, b)
+            else:
+                np.testing.assert_array_equal(got, want)
 
 
 @pytest.mark.parametrize("flag", ["False", "true", None, 2, 0.0, [True]])

@@ -8,7 +8,6 @@ not depend on the file readers; the shared DeepMimic clips are read with
 from __future__ import annotations
 
 import json
-import sys
 import types
 from pathlib import Path
 
@@ -424,20 +423,12 @@ def test_auto_direction_uses_the_search(monkeypatch):
         calls.append((clip, method, kw))
         return types.SimpleNamespace(direction=np.array([0.0, 0.0, 2.0]))
 
-    fake = types.ModuleType("dirinv.search")
-    fake.motion_direction = motion_direction
-    monkeypatch.setitem(sys.modules, "dirinv.search", fake)
+    monkeypatch.setattr("dirinv._direction.motion_direction", motion_direction)
     m = synthetic_motion(14, T=20)
     f = dirinv.features(m)  # direction="auto", kind="dim"
     assert f.direction == (0.0, 0.0, 1.0)
     assert calls[0][0] is m and calls[0][1] == "auto" and calls[0][2]["up"] == "y"
     assert np.array_equal(f["joint_pos"], dirinv.features(m, "z")["joint_pos"])
-
-
-def test_auto_direction_without_search(monkeypatch):
-    monkeypatch.setitem(sys.modules, "dirinv.search", None)
-    with pytest.raises(ImportError, match=r'direction="auto" needs the motion-direction search'):
-        dirinv.features(synthetic_motion(15, T=5))
 
 
 def test_bad_inputs():

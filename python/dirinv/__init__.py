@@ -11,18 +11,8 @@ Conventions (keyword arguments of every function): ``up="y"`` or ``"z"``;
 """
 
 from . import _core
-from ._api import (
-    canonicalize,
-    canonicalize_with_vectors,
-    clearance,
-    multiply,
-    rotate,
-    to_invariant,
-    yaw_angle,
-    yaw_quat,
-)
 from ._core import get_num_threads, set_num_threads
-from .features import (
+from ._features import (
     Features,
     Reconstruction,
     features,
@@ -34,9 +24,18 @@ from .features import (
     sixd_to_matrix,
     sixd_to_quat,
 )
+from ._quat import multiply, rotate
+from ._samples import sample_path, samples
+from ._yaw import (
+    canonicalize,
+    canonicalize_with_vectors,
+    clearance,
+    to_invariant,
+    yaw_angle,
+    yaw_quat,
+)
 from .io import MotionFileError, read_bvh, read_deepmimic, read_motion
 from .motion import Motion
-from .samples import sample_path, samples
 from .search import (
     ClearanceReport,
     MotionDirection,

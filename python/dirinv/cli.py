@@ -33,6 +33,12 @@ from typing import Any, Dict, Iterable, List, Optional, Sequence
 import numpy as np
 
 from . import __version__
+from ._direction import SEARCHES, parse_direction_spec
+from ._features import features
+from ._samples import samples
+from ._yaw import clearance
+from .io import read_motion
+from .search import motion_direction
 
 MOTION_SUFFIXES = (".bvh", ".txt", ".json")
 
@@ -111,8 +117,6 @@ class Progress:
 
 
 def _read(path: Path, up: Optional[str]):
-    from .io import read_motion
-
     if _is_character_file(path):
         raise ValueError(f"{path}: a DeepMimic character file, not a motion clip")
     if up is not None and path.suffix.lower() == ".bvh":
@@ -152,8 +156,6 @@ def _fmt_vec(v: Iterable[float]) -> str:
 
 def analyze_motion(motion: Any, min_clearance_deg: float = 30.0) -> Dict[str, Any]:
     """The per-clip report of ``dirinv analyze`` as a JSON-ready dict (angles in degrees)."""
-    from . import clearance, motion_direction
-
     row: Dict[str, Any] = {
         "clip": Path(motion.source).name if motion.source else motion.name,
         "source": motion.source,
@@ -212,7 +214,7 @@ def _print_table(rows: List[Dict[str, Any]], min_clearance_deg: float) -> None:
 
 def _plots(motion: Any, path: Path, out_dir: Path, row: Dict[str, Any]) -> Dict[str, str]:
     """The three PNGs of one clip (sphere, clearance, features), as ``{kind: path}``."""
-    from .plot import plot_report
+    from .plot import plot_report  # on demand: matplotlib is optional
 
     auto = np.array(row["auto"]["direction"])
     exact = np.array(row["exact"]["direction"])
@@ -227,8 +229,6 @@ def _plots(motion: Any, path: Path, out_dir: Path, row: Dict[str, Any]) -> Dict[
 
 
 def cmd_analyze(args: argparse.Namespace) -> int:
-    from .samples import samples
-
     if not 0.0 <= args.min_clearance <= 90.0:
         print(
             f"error: --min-clearance must be between 0 and 90 degrees, got {args.min_clearance:g}",
@@ -271,12 +271,15 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 def cmd_features(args: argparse.Namespace) -> int:
-    from .features import features
-
+    try:
+        spec = parse_direction_spec(args.direction, "direction")
+    except (TypeError, ValueError) as e:
+        print(f"error: --direction: {e}", file=sys.stderr)
+        return 2
     # gf takes no direction and dif each rig's own facing axis (features() checks that a
     # given one equals it, per file): only what can never work is a usage error here.
-    given = not (isinstance(args.direction, str) and args.direction == "auto")
-    if (args.kind == "gf" and given) or (args.kind == "dif" and args.direction == "exact"):
+    given = spec != "auto"
+    if (args.kind == "gf" and given) or (args.kind == "dif" and spec in SEARCHES and given):
         print(
             f"error: --direction applies to --kind dim only ('{args.kind}' uses "
             + ("each rig's facing axis" if args.kind == "dif" else "no direction")
@@ -284,14 +287,6 @@ def cmd_features(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    if args.direction not in ("auto", "exact"):
-        from ._conventions import parse_direction
-
-        try:
-            parse_direction(args.direction, "direction")
-        except (TypeError, ValueError) as e:
-            print(f"error: --direction: {e}", file=sys.stderr)
-            return 2
     paths = collect_paths(args.paths)
     if not paths:
         print("error: no motion files found", file=sys.stderr)
@@ -306,12 +301,7 @@ def cmd_features(args: argparse.Namespace) -> int:
         try:
             m = _read(p, args.up)
             m.source = str(p.resolve())  # provenance that still means something elsewhere
-            direction = args.direction
-            if direction == "exact":
-                from . import motion_direction
-
-                direction = motion_direction(m, method="exact").direction
-            f = features(m, direction=direction, kind=args.kind, rotation=args.rotation)
+            f = features(m, direction=args.direction, kind=args.kind, rotation=args.rotation)
             target = out_dir / f"{p.stem}.npz"
             written.append(f.save(target))
         except Exception as e:  # noqa: BLE001
@@ -368,7 +358,8 @@ def build_parser() -> argparse.ArgumentParser:
     fe.add_argument(
         "--direction",
         default="auto",
-        help="'auto' (default), 'exact', a root axis ('x', '-z', ...) or 'x,y,z'",
+        help="'auto' (default), 'exact', 'grid', 'facing', 'lateral', a root axis "
+        "('x', '-z', ...) or 'x,y,z'",
     )
     fe.add_argument("--kind", default="dim", choices=["gf", "dif", "dim"])
     fe.add_argument("--rotation", default="quat", choices=["quat", "6d"])

@@ -46,8 +46,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from . import _core
-from ._api import multiply
 from ._conventions import parse_direction, parse_up
+from ._quat import multiply
 from .motion import Motion
 
 PathLike = Union[str, Path]

@@ -17,8 +17,9 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from ._api import multiply, rotate
-from ._conventions import parse_direction, parse_up
+from ._batch import floats
+from ._conventions import float_array, parse_direction, parse_flag, parse_up
+from ._quat import multiply, rotate
 
 PathLike = Union[str, "Path"]
 
@@ -303,3 +304,45 @@ class Motion:
             m.facing = tuple(float(c) for c in z["facing"])
             m.lateral = tuple(float(c) for c in z["lateral"])
             return m
+
+
+_UP = ("y", "z")
+
+
+def motion_conventions(motion: Motion, up: Any, scalar_first: Any) -> Tuple[str, bool]:
+    """A Motion's ``(up, scalar_first)``, checking what the caller also passed.
+
+    ``up=None`` takes the Motion's own; an explicit ``up`` must agree with it, and
+    ``scalar_first`` must be False (a Motion's quaternions are (x, y, z, w)): a contradiction
+    raises ``ValueError`` instead of being silently overridden.
+    """
+    if up is not None and parse_up(up) != motion.up:
+        raise ValueError(
+            f"`up={up!r}` contradicts the Motion's own up={motion.up!r}; leave `up` unset "
+            "for a Motion (it brings its own), or fix motion.up."
+        )
+    if parse_flag(scalar_first):
+        raise ValueError(
+            "`scalar_first=True` contradicts a Motion, whose quaternions are (x, y, z, w); "
+            "leave `scalar_first` unset for a Motion."
+        )
+    return motion.up, False
+
+
+def quat_source(
+    x: Any, up: Any, scalar_first: Any, name: str = "quat"
+) -> Tuple[np.ndarray, str, bool, Optional[Motion]]:
+    """Quaternions and their conventions from an array or a Motion (its root orientations).
+
+    Returns ``(quat (..., 4) float32/float64, up, scalar_first, motion or None)``; ``up=None``
+    is "y" for arrays.
+    """
+    if type(x) is np.ndarray:  # the hot path: an array with well-formed conventions
+        u = up if type(up) is str and up in _UP else ("y" if up is None else parse_up(up))
+        sf = scalar_first if type(scalar_first) is bool else parse_flag(scalar_first)
+        return floats(x, name, 4), u, sf, None
+    if isinstance(x, Motion):
+        u, sf = motion_conventions(x, up, scalar_first)
+        return float_array(x.root_quat, name, 4), u, sf, x
+    u = "y" if up is None else parse_up(up)
+    return float_array(x, name, 4), u, parse_flag(scalar_first), None

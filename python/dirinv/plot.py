@@ -35,8 +35,9 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from ._api import clearance, rotate, to_invariant
 from ._conventions import float_array, parse_direction, parse_up
+from ._quat import rotate
+from ._yaw import clearance, to_invariant
 
 __all__ = ["plot_sphere", "plot_feature_dif_dim", "plot_clearance", "plot_report"]
 

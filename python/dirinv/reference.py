@@ -1,7 +1,7 @@
 """Pure-NumPy reference of dirinv's functions, written from the math for reading, not speed.
 
 Every Rust path of dirinv is cross-tested against these. They follow the same conventions
-(see :mod:`dirinv._api`) but compute in float64 with plain NumPy broadcasting, heading
+(see :mod:`dirinv._yaw`) but compute in float64 with plain NumPy broadcasting, heading
 angles with ``arctan2`` and the wrap to (-pi, pi] explicitly.
 
 Examples
@@ -19,8 +19,6 @@ from typing import Any
 
 import numpy as np
 
-from ._conventions import parse_direction, parse_up
-
 __all__ = [
     "heading",
     "yaw_angle",
@@ -35,6 +33,38 @@ __all__ = [
     "grid_direction",
     "hull_direction",
 ]
+
+
+_AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
+
+
+def parse_up(up: Any) -> str:
+    """"y" or "z" (case-insensitive, an optional "+"); ``ValueError`` otherwise.
+
+    The reference parses its conventions itself, so that a parsing bug of the package cannot
+    hide in both the code and its check.
+    """
+    key = up.strip().lower().lstrip("+") if isinstance(up, str) else None
+    if key not in ("y", "z"):
+        raise ValueError(f"`up` must be 'y' or 'z', got {up!r}.")
+    return key
+
+
+def parse_direction(direction: Any) -> np.ndarray:
+    """A signed axis name ("x", "-z", "+y") or a non-zero 3-vector, as a float64 unit vector."""
+    if isinstance(direction, str):
+        key = direction.strip().lower()
+        sign = -1.0 if key[:1] == "-" else 1.0
+        if key[:1] in ("+", "-"):
+            key = key[1:]
+        if key not in _AXES:
+            raise ValueError(f"unknown direction {direction!r}")
+        return sign * np.array(_AXES[key]) + 0.0
+    v = np.asarray(direction, dtype=np.float64)
+    if v.shape != (3,) or not np.all(np.isfinite(v)) or not np.any(v):
+        raise ValueError(f"direction must be a finite non-zero 3-vector, got {direction!r}")
+    v = v / np.max(np.abs(v))
+    return v / np.linalg.norm(v)
 
 
 def _xyzw(quat: Any, scalar_first: bool) -> np.ndarray:
@@ -99,7 +129,7 @@ def _wrap(a: np.ndarray) -> np.ndarray:
 def yaw_angle(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
     """theta = wrap(heading(r) - heading(g(r))), 0 where g(r) is vertical."""
     up = parse_up(up)
-    r = np.array(parse_direction(direction))
+    r = parse_direction(direction)
     rp = _rotate_xyzw(_xyzw(quat, scalar_first), r)
     theta = _wrap(heading(r, up) - heading(rp, up))
     return np.where(_horizontal_norm(rp, up) == 0.0, 0.0, theta)
@@ -126,7 +156,7 @@ def canonicalize(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarr
 def clearance(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
     """arccos(|g(r) . up|), evaluated as atan2(|horizontal|, |vertical|)."""
     up = parse_up(up)
-    r = np.array(parse_direction(direction))
+    r = parse_direction(direction)
     rp = _rotate_xyzw(_xyzw(quat, scalar_first), r)
     vertical = rp[..., 1] if up == "y" else rp[..., 2]
     return np.arctan2(_horizontal_norm(rp, up), np.abs(vertical))

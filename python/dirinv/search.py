@@ -33,6 +33,7 @@ import numpy as np
 
 from . import _core
 from ._conventions import float_array, parse_direction, parse_flag, parse_up
+from .motion import Motion, motion_conventions
 
 __all__ = [
     "MotionDirection",
@@ -233,15 +234,11 @@ def _count(x: Any, name: str, minimum: int) -> int:
     return int(x)
 
 
-def _is_motion(x: Any) -> bool:
-    return hasattr(x, "root_quat") and hasattr(x, "joint_names")
-
-
 def _is_clip_list(quat: Any) -> bool:
     """A list/tuple of clips (arrays or Motions), as opposed to one clip as nested lists."""
     if not isinstance(quat, (list, tuple)) or len(quat) == 0:
         return isinstance(quat, (list, tuple))
-    return all(_is_motion(c) or (isinstance(c, np.ndarray) and c.ndim == 2) for c in quat)
+    return all(isinstance(c, Motion) or (isinstance(c, np.ndarray) and c.ndim == 2) for c in quat)
 
 
 class _Clip:
@@ -251,15 +248,15 @@ class _Clip:
 def _clip(x: Any, where: str, up: Any, scalar_first: bool, facing: Any, lateral: Any) -> _Clip:
     c = _Clip()
     c.name = ""
-    if _is_motion(x):
+    if isinstance(x, Motion):
         arr = float_array(x.root_quat, f"quat{where}", 4)
-        c.up, c.scalar_first = parse_up(x.up), False
+        c.up, c.scalar_first = motion_conventions(x, up, scalar_first)
         c.facing = parse_direction(x.facing if facing is None else facing, "facing")
         c.lateral = parse_direction(x.lateral if lateral is None else lateral, "lateral")
         c.name = str(getattr(x, "name", ""))
     else:
         arr = float_array(x, f"quat{where}", 4)
-        c.up, c.scalar_first = parse_up(up), bool(scalar_first)
+        c.up, c.scalar_first = parse_up("y" if up is None else up), parse_flag(scalar_first)
         c.facing = parse_direction("x" if facing is None else facing, "facing")
         c.lateral = parse_direction("z" if lateral is None else lateral, "lateral")
     if arr.ndim > 2:
@@ -275,7 +272,9 @@ def _clip(x: Any, where: str, up: Any, scalar_first: bool, facing: Any, lateral:
 
 
 def _clips(quat, up, scalar_first, facing, lateral) -> Tuple[bool, List[_Clip]]:
-    up, scalar_first = parse_up(up), parse_flag(scalar_first)  # checked even for Motions
+    if up is not None:
+        up = parse_up(up)  # checked once, even when every clip is a Motion
+    scalar_first = parse_flag(scalar_first)
     if _is_clip_list(quat):
         return True, [
             _clip(q, f"[{i}]", up, scalar_first, facing, lateral) for i, q in enumerate(quat)
@@ -371,7 +370,7 @@ def motion_direction(
     method: str = "exact",
     samples: int = 4096,
     min_clearance: float = math.radians(30.0),
-    up: str = "y",
+    up: Optional[str] = None,
     scalar_first: bool = False,
     facing: Any = None,
     lateral: Any = None,
@@ -401,10 +400,12 @@ def motion_direction(
         Lattice size of ``method="grid"``.
     min_clearance : float
         Threshold of ``method="auto"``, radians (default 30 degrees).
-    up : {"y", "z"}
-        World vertical (a Motion's own ``up`` takes precedence).
+    up : {"y", "z"} or None
+        World vertical; None is "y" for arrays and a Motion's own ``up`` (an explicit ``up``
+        that contradicts a Motion's raises ``ValueError``).
     scalar_first : bool
-        Quaternion layout: (w, x, y, z) if True, (x, y, z, w) if False.
+        Quaternion layout: (w, x, y, z) if True, (x, y, z, w) if False (a Motion's are
+        (x, y, z, w): True raises ``ValueError`` for one).
     facing, lateral : str or array_like, shape (3,), optional
         Root axes of the automatic policy, defaults "x" and "z" (a Motion's own axes). They
         also fix the sign of the exact answer (it points along ``facing`` where it can).
@@ -460,7 +461,7 @@ def clearance_report(
     quat: Any,
     *,
     min_clearance: float = math.radians(30.0),
-    up: str = "y",
+    up: Optional[str] = None,
     scalar_first: bool = False,
     facing: Any = None,
     lateral: Any = None,

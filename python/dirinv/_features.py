@@ -2,53 +2,8 @@
 
 :func:`features` turns a :class:`dirinv.Motion` into the training features compared in
 Ma et al. (PG 2019); :func:`reconstruct` integrates them back into a global trajectory.
-(``dirinv.features`` is the function; the definitions below are also in its docstring.)
 
-Notation: ``T`` frames ``t = 0 .. T-1``, ``J`` joints, ``dt = motion.frame_time``; ``p_t`` the
-root position, ``g_t`` the root orientation, ``P_tj`` / ``Q_tj`` the global joint positions /
-rotations by forward kinematics; ``up`` the world vertical (index ``u``: 1 for "y", 2 for
-"z"), ``h`` the two horizontal components (Y-up: x, z; Z-up: x, y).
-
-For DIF and DIM, ``theta_t = dirinv.yaw_angle(g_t, r, up=up)`` is the yaw-removing angle of
-frame ``t`` about the direction ``r`` (DIF: ``r = motion.facing``; DIM: the motion direction)
-and ``G_t = R_up(theta_t)`` the rotation by ``theta_t`` about +up (:func:`dirinv.yaw_quat`),
-which maps world vectors into the invariant frame. ``psi_t = -theta_t`` is the root's yaw
-(heading of ``g_t(r)`` relative to ``r``, counter-clockwise about +up).
-
-Feature arrays (per-frame ones have ``T`` rows, velocities are forward differences from frame
-``t`` to ``t + 1`` and have ``T - 1`` rows, expressed in the frame of ``t``):
-
-===================  ==========  ===========================================================
-name                 shape       kind "dif" / "dim"                 kind "gf" (acRNN)
-===================  ==========  ===========================================================
-``root_height``      (T,)        ``p_t[u]``                         same
-``joint_pos``        (T, J, 3)   ``G_t (P_tj - p_t)``               ``P_tj - p_t`` (world axes)
-``joint_rot``        (T, J, R)   ``G_t Q_tj``                       ``Q_tj``
-``joint_vel``        (T-1, J, 3) ``G_t (P_t+1,j - P_tj) / dt``      ``(P_t+1,j - P_tj) / dt``
-``yaw_rate``         (T-1,)      ``wrap(theta_t - theta_t+1) / dt`` --
-``root_planar_vel``  (T-1, 2)    ``[G_t (p_t+1 - p_t) / dt][h]``    --
-``root_vel``         (T-1, 3)    --                                 ``(p_t+1 - p_t) / dt``
-===================  ==========  ===========================================================
-
-``wrap`` maps to (-pi, pi], so ``yaw_rate`` is the derivative of the *unwrapped* yaw ``psi``
-in rad/s (positive: turning counter-clockwise about +up) as long as the root turns by less
-than pi per frame; reconstruction is exact regardless (modulo 2 pi). Joint rotations are
-(x, y, z, w) quaternions made sign-continuous over time (:func:`sign_continuous`: the first
-frame has ``w >= 0``, then no q / -q flips), ``R = 4``, or the continuous 6D representation
-of Zhou et al. (CVPR 2019, :func:`quat_to_6d`), ``R = 6``. Row 0 of ``joint_pos`` (the root
-itself) is zero and row 0 of ``joint_rot`` is the root's invariant orientation
-``G_t g_t = dirinv.canonicalize(g_t, r)``.
-
-Reconstruction (:func:`reconstruct`) inverts these definitions exactly, given the first
-frame's yaw ``theta_0`` and horizontal root position::
-
-    theta_t+1 = theta_t - yaw_rate[t] * dt
-    p_t+1[h]  = p_t[h] + [G_t^-1 (root_planar_vel[t] as a horizontal 3-vector)][h] * dt
-    p_t[u]    = root_height[t]
-    P_tj      = p_t + G_t^-1 joint_pos[t, j],      Q_tj = G_t^-1 joint_rot[t, j]
-
-Everything is computed in float64 and returned in the motion's dtype (float32 only when both
-``root_pos`` and ``local_quat`` are float32) or the ``dtype`` asked for.
+The definitions, exactly, are the Notes of :func:`features` (``help(dirinv.features)``).
 """
 
 from __future__ import annotations
@@ -61,9 +16,14 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from ._api import clearance as _clearance
-from ._api import multiply, rotate, yaw_angle
-from ._conventions import float_array, parse_direction, parse_up
+from . import _core
+from ._conventions import Vector3, float_array, parse_direction, parse_up
+from ._direction import parse_direction_spec, resolve_direction
+from ._files import atomic_savez, open_npz
+from ._quat import multiply, rotate
+from ._yaw import clearance as _clearance
+from ._yaw import yaw_angle
+from .motion import Motion
 
 __all__ = [
     "Features",
@@ -455,45 +415,38 @@ def _parse_dtype(dtype: Any, *arrays: np.ndarray) -> np.dtype:
     return dt
 
 
-def _is_auto(direction: Any) -> bool:
-    return direction is None or (isinstance(direction, str) and direction.strip().lower() == "auto")
+def _is_default(direction: Any) -> bool:
+    """The default ``direction`` ("auto", or None) that GF and DIF ignore."""
+    return direction is None or parse_direction_spec(direction) == "auto"
 
 
-def _resolve_direction(direction: Any, motion: Any) -> Tuple[float, float, float]:
-    """An explicit axis/vector, or ``"auto"``: :func:`dirinv.search.motion_direction`."""
-    if not _is_auto(direction):
-        return parse_direction(direction)
-    try:
-        from .search import motion_direction
-    except ModuleNotFoundError as e:
-        if e.name not in ("dirinv.search", f"{__package__}.search"):
-            raise
-        raise ImportError(
-            'direction="auto" needs the motion-direction search (dirinv.search), which is '
-            'not available in this build; pass an explicit direction instead, e.g. "z" or '
-            "a root-frame 3-vector."
-        ) from None
-    res = motion_direction(motion, method="auto", up=motion.up, scalar_first=False)
-    return parse_direction(getattr(res, "direction", res), "motion_direction(...).direction")
-
-
-def _is_facing(direction: Any, motion: Any, kind: str) -> bool:
-    """DIF accepts an explicit direction only when it is the motion's facing axis."""
-    if kind != "dif":
-        return False
-    d = parse_direction(direction)
-    return bool(np.allclose(d, parse_direction(motion.facing, "facing"), rtol=0, atol=1e-12))
+def _feature_direction(kind: str, direction: Any, motion: Motion) -> Optional[Vector3]:
+    """The direction a feature kind uses: DIM resolves ``direction`` for the clip, DIF takes
+    ``motion.facing`` (an explicit direction must equal it), GF none."""
+    if kind == "dim":
+        return resolve_direction("auto" if direction is None else direction, motion)
+    if _is_default(direction):
+        return tuple(motion.facing) if kind == "dif" else None
+    facing = parse_direction(motion.facing, "facing")
+    if kind == "dif" and np.allclose(
+        resolve_direction(direction, motion), facing, rtol=0, atol=1e-12
+    ):
+        return facing
+    other = "motion.facing" if kind == "dif" else "no direction"
+    raise ValueError(
+        f"kind={kind!r} uses {other}; got `direction`={direction!r}. Use kind='dim' "
+        "for an explicit direction (or set motion.facing for DIF)."
+    )
 
 
 def _check_motion(motion: Any) -> None:
-    for attr in ("root_pos", "local_quat", "joint_names", "global_quat", "global_positions"):
-        if not hasattr(motion, attr):
-            hint = ""
-            if isinstance(motion, (str, os.PathLike)):
-                hint = " (a path: read it first with dirinv.read_motion(path))"
-            elif isinstance(motion, np.ndarray) or isinstance(motion, (list, tuple)):
-                hint = " (features need a skeleton, not just quaternions: build a dirinv.Motion)"
-            raise TypeError(f"`motion` must be a dirinv.Motion, got {type(motion).__name__}{hint}.")
+    if not isinstance(motion, Motion):
+        hint = ""
+        if isinstance(motion, (str, os.PathLike)):
+            hint = " (a path: read it first with dirinv.read_motion(path))"
+        elif isinstance(motion, np.ndarray) or isinstance(motion, (list, tuple)):
+            hint = " (features need a skeleton, not just quaternions: build a dirinv.Motion)"
+        raise TypeError(f"`motion` must be a dirinv.Motion, got {type(motion).__name__}{hint}.")
 
 
 def features(
@@ -516,12 +469,13 @@ def features(
     Parameters
     ----------
     motion : Motion
-    direction : "auto", str or array_like, shape (3,)
-        DIM only: the root-frame direction ``r``; "auto" asks
-        :func:`dirinv.search.motion_direction` (``method="auto"``) for the clip's motion
-        direction. An axis name ("z", "-x") or any non-zero 3-vector is used as given.
+    direction : str, array_like of shape (3,), or MotionDirection
+        DIM only: the root-frame direction ``r``, any value of the one direction table
+        (:mod:`dirinv._direction`): "auto" (default) asks :func:`dirinv.motion_direction`
+        for the clip's motion direction, "exact"/"grid" for that search's answer; an axis
+        name ("z", "-x"), "facing"/"lateral" or any non-zero 3-vector is used as given.
         DIF always uses ``motion.facing`` and GF no direction: for those, leave the default
-        (``"auto"`` or None; DIF also accepts ``motion.facing`` itself).
+        (``"auto"`` or None; DIF also accepts "facing" or ``motion.facing`` itself).
     kind : {"dim", "dif", "gf"}
     rotation : {"quat", "6d"}, keyword-only
         Joint rotation encoding: sign-continuous (x, y, z, w) quaternions, or the 6D
@@ -544,8 +498,54 @@ def features(
         with kind "dif" or "gf", a motion without frames.
     TypeError
         ``motion`` is not a Motion.
-    ImportError
-        ``direction="auto"`` when the motion-direction search is not available.
+
+    Notes
+    -----
+    Notation: ``T`` frames ``t = 0 .. T-1``, ``J`` joints, ``dt = motion.frame_time``; ``p_t`` the
+    root position, ``g_t`` the root orientation, ``P_tj`` / ``Q_tj`` the global joint positions /
+    rotations by forward kinematics; ``up`` the world vertical (index ``u``: 1 for "y", 2 for
+    "z"), ``h`` the two horizontal components (Y-up: x, z; Z-up: x, y).
+
+    For DIF and DIM, ``theta_t = dirinv.yaw_angle(g_t, r, up=up)`` is the yaw-removing angle of
+    frame ``t`` about the direction ``r`` (DIF: ``r = motion.facing``; DIM: the motion direction)
+    and ``G_t = R_up(theta_t)`` the rotation by ``theta_t`` about +up (:func:`dirinv.yaw_quat`),
+    which maps world vectors into the invariant frame. ``psi_t = -theta_t`` is the root's yaw
+    (heading of ``g_t(r)`` relative to ``r``, counter-clockwise about +up).
+
+    Feature arrays (per-frame ones have ``T`` rows, velocities are forward differences from frame
+    ``t`` to ``t + 1`` and have ``T - 1`` rows, expressed in the frame of ``t``):
+
+    ===================  ==========  ===========================================================
+    name                 shape       kind "dif" / "dim"                 kind "gf" (acRNN)
+    ===================  ==========  ===========================================================
+    ``root_height``      (T,)        ``p_t[u]``                         same
+    ``joint_pos``        (T, J, 3)   ``G_t (P_tj - p_t)``               ``P_tj - p_t`` (world axes)
+    ``joint_rot``        (T, J, R)   ``G_t Q_tj``                       ``Q_tj``
+    ``joint_vel``        (T-1, J, 3) ``G_t (P_t+1,j - P_tj) / dt``      ``(P_t+1,j - P_tj) / dt``
+    ``yaw_rate``         (T-1,)      ``wrap(theta_t - theta_t+1) / dt`` --
+    ``root_planar_vel``  (T-1, 2)    ``[G_t (p_t+1 - p_t) / dt][h]``    --
+    ``root_vel``         (T-1, 3)    --                                 ``(p_t+1 - p_t) / dt``
+    ===================  ==========  ===========================================================
+
+    ``wrap`` maps to (-pi, pi], so ``yaw_rate`` is the derivative of the *unwrapped* yaw ``psi``
+    in rad/s (positive: turning counter-clockwise about +up) as long as the root turns by less
+    than pi per frame; reconstruction is exact regardless (modulo 2 pi). Joint rotations are
+    (x, y, z, w) quaternions made sign-continuous over time (:func:`sign_continuous`: the first
+    frame has ``w >= 0``, then no q / -q flips), ``R = 4``, or the continuous 6D representation
+    of Zhou et al. (CVPR 2019, :func:`quat_to_6d`), ``R = 6``. Row 0 of ``joint_pos`` (the root
+    itself) is zero and row 0 of ``joint_rot`` is the root's invariant orientation
+    ``G_t g_t = dirinv.canonicalize(g_t, r)``.
+
+    Reconstruction (:func:`reconstruct`) inverts these definitions exactly, given the first
+    frame's yaw ``theta_0`` and horizontal root position::
+
+        theta_t+1 = theta_t - yaw_rate[t] * dt
+        p_t+1[h]  = p_t[h] + [G_t^-1 (root_planar_vel[t] as a horizontal 3-vector)][h] * dt
+        p_t[u]    = root_height[t]
+        P_tj      = p_t + G_t^-1 joint_pos[t, j],      Q_tj = G_t^-1 joint_rot[t, j]
+
+    Everything is computed in float64 and returned in the motion's dtype (float32 only when both
+    ``root_pos`` and ``local_quat`` are float32) or the ``dtype`` asked for.
 
     Examples
     --------
@@ -566,19 +566,10 @@ def features(
     rotation = _parse_rotation(rotation)
     root_pos_in = np.asarray(motion.root_pos)
     out_dtype = _parse_dtype(dtype, root_pos_in, np.asarray(motion.local_quat))
-    if (
-        kind in ("gf", "dif")
-        and not _is_auto(direction)
-        and not _is_facing(direction, motion, kind)
-    ):
-        other = "motion.facing" if kind == "dif" else "no direction"
-        raise ValueError(
-            f"kind={kind!r} uses {other}; got `direction`={direction!r}. Use kind='dim' "
-            "for an explicit direction (or set motion.facing for DIF)."
-        )
     T = motion.num_frames
     if T == 0:
         raise ValueError("`motion` has no frames.")
+    d = _feature_direction(kind, direction, motion)
     up = parse_up(motion.up)
     ui, hi = _up_index(up)
     dt = float(motion.frame_time)
@@ -598,7 +589,6 @@ def features(
 
     arrays: Dict[str, np.ndarray] = {"root_height": root_pos[:, ui].copy()}
     if kind == "gf":
-        d: Optional[Tuple[float, float, float]] = None
         clear = math.nan
         start_yaw = math.nan
         arrays["joint_pos"] = rel
@@ -606,7 +596,7 @@ def features(
         arrays["root_vel"] = root_vel
         arrays["joint_vel"] = vel
     else:
-        d = tuple(motion.facing) if kind == "dif" else _resolve_direction(direction, motion)
+        assert d is not None
         theta = np.asarray(yaw_angle(root_q, d, up=up), dtype=np.float64).reshape(T)
         clear = float(np.min(_clearance(root_q, d, up=up)))
         start_yaw = float(theta[0])
@@ -638,29 +628,8 @@ def features(
     )
 
 
-def _definitions_as_notes() -> None:
-    """Appends this module's definitions to ``features.__doc__`` (the function shadows the
-    module in the ``dirinv`` namespace, so ``help(dirinv.features)`` is where users look)."""
-    doc = features.__doc__
-    start = __doc__.index("Notation:")
-    body = __doc__[start:].rstrip()
-    notes = "    Notes\n    -----\n" + "".join(
-        ("    " + line if line.strip() else line) + "\n" for line in body.splitlines()
-    )
-    if doc and "    Examples\n" in doc:
-        features.__doc__ = doc.replace("    Examples\n", notes + "\n    Examples\n", 1)
-
-
-_definitions_as_notes()
-
-
 def _version() -> str:
-    try:
-        from . import _core
-
-        return str(_core.__version__)
-    except Exception:  # pragma: no cover - the extension always has a version
-        return ""
+    return str(_core.__version__)
 
 
 @dataclasses.dataclass(eq=False)
@@ -888,14 +857,12 @@ class Features:
 
     def save(self, path: PathLike) -> Path:
         """Write to ``path`` (``.npz``, compressed) atomically; returns the path written."""
-        from ._files import atomic_savez
 
         return atomic_savez(path, **self.to_dict())
 
     @classmethod
     def load(cls, path: PathLike) -> Features:
         """Read features written by :meth:`save`."""
-        from ._files import open_npz
 
         with open_npz(path, "Features") as z:
             if "format" not in z or str(z["format"]) != _FORMAT:
@@ -976,7 +943,6 @@ class Reconstruction:
     def to_motion(self) -> Any:
         """A :class:`dirinv.Motion` with the features' skeleton and the reconstructed root
         trajectory and rotations (local rotations ``Q_parent^-1 Q_j``)."""
-        from .motion import Motion
 
         f = self.features
         if f.parents is None or f.offsets is None:
@@ -1023,7 +989,7 @@ def _initial_state(f: Features, initial: Any, ui: int) -> Tuple[float, np.ndarra
         raise ValueError(
             f"Expected `initial` to be None, 'origin', a Motion or a dict, got {initial!r}."
         )
-    if hasattr(initial, "root_quat") and hasattr(initial, "root_pos"):
+    if isinstance(initial, Motion):
         if initial.num_frames == 0:
             raise ValueError("`initial` (a Motion) has no frames.")
         pos0 = np.asarray(initial.root_pos[0], dtype=np.float64)

@@ -1,0 +1,147 @@
+"""Batch plumbing shared by every NumPy entry point: inputs, outputs, errors, broadcasting.
+
+Inputs become float32/float64 arrays of shape (..., last) (:func:`floats`); outputs are
+checked or allocated (:func:`check_out`) and kept apart from inputs (:func:`apart`), since
+the core borrows them separately; a core ``RowError`` about a flat row is rewritten as an
+index into the caller's own array (:func:`raise_row_error`, :class:`Rows`), through any
+broadcasting (:func:`frames_inputs` plans how (..., 4) quaternions meet (..., 3) vectors).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Tuple
+
+import numpy as np
+
+from . import _core
+from ._conventions import float_array
+
+_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+
+
+def floats(x: Any, name: str, last: int) -> np.ndarray:
+    """:func:`float_array` with a fast path for float32/float64 arrays of the right shape."""
+    if type(x) is np.ndarray and x.dtype in _FLOATS and x.ndim and x.shape[-1] == last:
+        return x
+    return float_array(x, name, last)
+
+
+def check_out(out: Any, shape: Tuple[int, ...], dtype: np.dtype, name: str = "out") -> np.ndarray:
+    if out is None:
+        return np.empty(shape, dtype)
+    if type(out) is np.ndarray and out.shape == shape and out.dtype is dtype:
+        flags = out.flags  # fast path: the right array
+        if flags.c_contiguous and flags.writeable:
+            return out
+    if not isinstance(out, np.ndarray):
+        raise TypeError(f"`{name}` must be a NumPy array, got {type(out).__name__}.")
+    if out.shape != shape:
+        raise ValueError(f"Expected `{name}` to have shape {shape}, got {out.shape}.")
+    if out.dtype != dtype:
+        raise ValueError(f"Expected `{name}` to have dtype {dtype}, got {out.dtype}.")
+    if not out.flags.c_contiguous or not out.flags.writeable:
+        raise ValueError(f"`{name}` must be a writeable C-contiguous array.")
+    return out
+
+
+def apart(arr: np.ndarray, *outs: np.ndarray) -> np.ndarray:
+    """``arr``, copied if it may share memory with an output (``out=`` an input, in place):
+    the core borrows inputs and outputs separately and must never see them overlap."""
+    for o in outs:  # a plain loop: this runs on every call, so no generator
+        if np.may_share_memory(arr, o):
+            return arr.copy()
+    return arr
+
+
+def padded(prefix: Tuple[int, ...], full: Tuple[int, ...]) -> Tuple[int, ...]:
+    """The quaternions' materialised batch ``prefix`` with the trailing broadcast axes they
+    are constant over as 1s, so a flat row maps back to a full index into ``quat``."""
+    return tuple(prefix) + (1,) * (len(full) - len(prefix))
+
+
+def index_text(flat: int, materialised: Tuple[int, ...], original: Tuple[int, ...]) -> str:
+    """Maps a flat row of a broadcast batch back to an index into the user's own array."""
+    if len(materialised) == 0:
+        full: Tuple[int, ...] = ()
+    else:
+        full = tuple(int(i) for i in np.unravel_index(flat, materialised))
+    own = full[len(full) - len(original) :] if original else ()
+    own = tuple(0 if n == 1 else i for i, n in zip(own, original))
+    if not own:
+        return ""
+    return "[" + ", ".join(str(i) for i in own) + "]"
+
+
+class Rows:
+    """Runs a core call and rewrites its row errors in terms of the caller's arrays."""
+
+    def __init__(self, **shapes: Tuple[Tuple[int, ...], Tuple[int, ...]]):
+        self.shapes = shapes  # arg -> (materialised batch shape, original batch shape)
+
+    def __enter__(self) -> Rows:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if exc_type is not None and issubclass(exc_type, _core.RowError):
+            raise_row_error(exc, self.shapes)
+        return False
+
+
+def raise_row_error(exc: BaseException, shapes: dict) -> None:
+    """Rewrites a core row error in terms of the caller's arrays (what :class:`Rows` does;
+    the hot paths call it from a plain ``except``, which costs nothing when nothing fails)."""
+    _msg, arg, row, kind = exc.args
+    mat, orig = shapes.get(arg, ((), ()))
+    where = index_text(row, mat, orig)
+    if kind == "zero norm":
+        text = f"{arg}{where} has zero norm"
+    else:
+        text = f"{arg}{where} is not finite (NaN or infinity)"
+    what = "finite vector" if arg == "vectors" else "finite, non-zero quaternion"
+    raise ValueError(f"{text}; every row of `{arg}` must be a {what}.") from None
+
+
+def scalar_or_array(res: np.ndarray, out: Any) -> Any:
+    if out is None and res.ndim == 0:
+        return res[()]
+    return res
+
+
+def frames_plan(qbatch: Tuple[int, ...], vbatch: Tuple[int, ...]):
+    """How quaternions (qbatch) meet vectors (vbatch): the broadcast shape S split as P + K,
+    where the quaternions vary only over P and are constant over the trailing K part."""
+    try:
+        full = np.broadcast_shapes(qbatch, vbatch)
+    except ValueError:
+        raise ValueError(
+            f"Shapes of `quat` (..., 4) with batch {qbatch} and `vectors` (..., 3) with "
+            f"batch {vbatch} do not broadcast."
+        ) from None
+    qpad = (1,) * (len(full) - len(qbatch)) + tuple(qbatch)
+    split = len(full)
+    while split > 0 and qpad[split - 1] == 1:
+        split -= 1
+    return full, qpad, split
+
+
+def frames_inputs(q: np.ndarray, v: np.ndarray, dtype: np.dtype):
+    qb, vb = q.shape[:-1], v.shape[:-1]
+    if len(qb) >= 2 and qb[-1] == 1 and qb[-2] != 1 and qb[:-1] == vb[:-1]:
+        # Fast path of the common case, quat (..., T, 1, 4) with vectors (..., T, J, 3): the
+        # plan below gives prefix (..., T) and k = J for it.
+        qq = np.ascontiguousarray(q.reshape(qb[:-1] + (4,)), dtype=dtype)
+        vv = np.ascontiguousarray(v, dtype=dtype)
+        return qq, vv, vb[-1], vb, qb[:-1]
+    full, qpad, split = frames_plan(qb, vb)
+    prefix = full[:split]
+    k = math.prod(full[split:])
+    qq = q.reshape(qpad[:split] + (4,))
+    if qq.shape[:-1] != prefix:
+        qq = np.broadcast_to(qq, prefix + (4,))
+    qq = np.ascontiguousarray(qq, dtype=dtype)
+    vv = v
+    if vv.shape[:-1] != full:
+        vv = np.broadcast_to(vv, full + (3,))
+    vv = np.ascontiguousarray(vv, dtype=dtype)
+    return qq, vv, k, full, prefix

@@ -1,0 +1,94 @@
+"""Quaternion algebra on batches: the product and the rotation of vectors, in the core.
+
+Conventions: ``scalar_first=False`` is (x, y, z, w) (scipy, glam), ``True`` is (w, x, y, z)
+(DeepMimic); inputs need not be unit (each is normalised); batch shapes broadcast as in
+NumPy; float32 only when every input is float32.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+import numpy as np
+
+from . import _core
+from ._batch import Rows, apart, check_out, frames_inputs, padded
+from ._conventions import float_array, parse_flag, result_dtype
+
+__all__ = ["multiply", "rotate"]
+
+
+def multiply(
+    a: Any, b: Any, *, scalar_first: bool = False, out: Optional[np.ndarray] = None
+) -> np.ndarray:
+    """Quaternion product ``a * b`` (apply ``b``, then ``a``) of the normalised inputs.
+
+    Parameters
+    ----------
+    a, b : array_like, shape (..., 4)
+        Batch shapes broadcast as in NumPy.
+    scalar_first : bool
+        Layout of both inputs and of the result.
+    out : ndarray, shape (broadcast batch..., 4), optional
+
+    Returns
+    -------
+    ndarray, shape (broadcast batch..., 4)
+        Unit quaternions; float32 only if both inputs are float32.
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> z90 = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]
+    >>> np.round(dirinv.multiply(z90, z90), 12).tolist()   # 180 deg about Z
+    [0.0, 0.0, 1.0, 0.0]
+    """
+    qa = float_array(a, "a", 4)
+    qb = float_array(b, "b", 4)
+    dtype = result_dtype(qa, qb)
+    try:
+        batch = np.broadcast_shapes(qa.shape[:-1], qb.shape[:-1])
+    except ValueError:
+        raise ValueError(f"Shapes of `a` {qa.shape} and `b` {qb.shape} do not broadcast.") from None
+    res = check_out(out, batch + (4,), dtype)
+    aa = apart(np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype), res)
+    bb = apart(np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype), res)
+    with Rows(a=(batch, qa.shape[:-1]), b=(batch, qb.shape[:-1])):
+        _core.multiply(aa.reshape(-1), bb.reshape(-1), parse_flag(scalar_first), res.reshape(-1))
+    return res
+
+
+def rotate(
+    quat: Any, vectors: Any, *, scalar_first: bool = False, out: Optional[np.ndarray] = None
+) -> np.ndarray:
+    """Rotate vectors by quaternions (normalised), with NumPy broadcasting of the batches.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+    vectors : array_like, shape (..., 3)
+        Batch shapes broadcast: ``quat`` (T, 1, 4) with ``vectors`` (T, J, 3) rotates the J
+        vectors of frame t by ``quat[t]`` without copying the quaternions.
+    scalar_first : bool
+    out : ndarray, shape (broadcast batch..., 3), optional
+
+    Returns
+    -------
+    ndarray, shape (broadcast batch..., 3)
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> z90 = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]
+    >>> np.round(dirinv.rotate(z90, [1.0, 0.0, 0.0]), 12).tolist()
+    [0.0, 1.0, 0.0]
+    """
+    q = float_array(quat, "quat", 4)
+    v = float_array(vectors, "vectors", 3)
+    dtype = result_dtype(q, v)
+    qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
+    res = check_out(out, full + (3,), dtype)
+    qq, vv = apart(qq, res), apart(vv, res)
+    with Rows(quat=(padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
+        _core.rotate(qq.reshape(-1), vv.reshape(-1), k, parse_flag(scalar_first), res.reshape(-1))
+    return res

@@ -1,0 +1,341 @@
+"""The yaw functions: removal of the root's yaw about a facing (DIF) or motion (DIM) direction.
+
+Every function takes the conventions as keyword arguments:
+
+- ``up="y"`` (the paper, DeepMimic, BVH) or ``up="z"`` (IsaacGym, MimicKit, MuJoCo) is the
+  world vertical; world +X is the forward reference in both. ``up=None`` (the default) is
+  "y" for arrays and a :class:`dirinv.Motion`'s own ``up`` for a Motion; an explicit ``up``
+  that contradicts a Motion's raises ``ValueError``.
+- ``scalar_first=False``: quaternions are (x, y, z, w) like scipy and glam; ``True``:
+  (w, x, y, z) like DeepMimic. Outputs keep the layout of the input.
+- ``direction``: anything :func:`dirinv._direction.resolve_direction` accepts (one table for
+  every function): a root axis name, a root-frame 3-vector, a MotionDirection, "auto",
+  "exact" or "grid" (a search over the quaternions given), "facing"/"lateral" for a Motion.
+
+Quaternions need not be unit: each is normalised. float32 and float64 are computed natively
+and returned in the input dtype; other numbers become float64. Any leading batch shape works,
+including empty ones; batch shapes broadcast as in NumPy where two arrays meet.
+"""
+from __future__ import annotations
+
+from typing import Any, Optional, Tuple
+
+import numpy as np
+
+from . import _core
+from ._batch import (
+    apart,
+    check_out,
+    floats,
+    frames_inputs,
+    padded,
+    raise_row_error,
+    scalar_or_array,
+)
+from ._conventions import result_dtype
+from ._direction import resolve_direction
+from .motion import quat_source
+
+__all__ = [
+    "yaw_angle",
+    "yaw_quat",
+    "canonicalize",
+    "clearance",
+    "to_invariant",
+    "canonicalize_with_vectors",
+]
+
+
+def _rows_call(fn: Any, quat: Any, direction: Any, up: Any, scalar_first: Any, width: int,
+               out: Any) -> Any:
+    q, up, sf, motion = quat_source(quat, up, scalar_first)
+    d = resolve_direction(direction, motion if motion is not None else q, up=up, scalar_first=sf)
+    batch = q.shape[:-1]
+    shape = batch + ((width,) if width else ())
+    res = check_out(out, shape, q.dtype)
+    qc = apart(np.ascontiguousarray(q), res)
+    try:
+        fn(qc.reshape(-1), d, up, sf, res.reshape(-1))
+    except _core.RowError as e:
+        raise_row_error(e, {"quat": (batch, batch)})
+    return scalar_or_array(res, out)
+
+
+def yaw_angle(
+    quat: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    out: Optional[np.ndarray] = None,
+) -> Any:
+    """Yaw angle theta of each root orientation: the rotation about +up that removes it.
+
+    With ``r' = g(r)`` the motion direction seen in the world,
+    ``theta = wrap(heading(r) - heading(r'))`` in (-pi, pi], where ``heading(v)`` is the angle
+    about +up from world +X to the horizontal part of ``v`` (Y-up: ``atan2(-v_z, v_x)``,
+    Z-up: ``atan2(v_y, v_x)``; ``heading(r) = 0`` if ``r`` is vertical). For ``r = +X`` and
+    Y-up this is DeepMimic's ``CalcHeadingRot`` angle, for Z-up IsaacGym's
+    ``calc_heading_quat_inv``. At an exact singularity (``g(r)`` vertical) theta is 0.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4), or Motion
+        Root orientations (need not be unit).
+    direction : str, array_like of shape (3,), or MotionDirection
+        "x" (facing, DIF), another axis name, a root-frame 3-vector (DIM), "auto", "exact"
+        or "grid" (searched over ``quat`` as one clip), "facing"/"lateral" for a Motion.
+    up : {"y", "z"} or None
+        World vertical; None is "y", or a Motion's own.
+    scalar_first : bool
+        Quaternion layout: (w, x, y, z) if True, (x, y, z, w) if False.
+    out : ndarray, shape (...), optional
+        Preallocated C-contiguous result of the input's dtype.
+
+    Returns
+    -------
+    theta : ndarray, shape (...)
+        Radians in (-pi, pi], dtype of ``quat``; a scalar for a single quaternion.
+
+    Raises
+    ------
+    ValueError
+        Wrong trailing dimension, zero-norm or non-finite rows (the first is named), bad
+        ``direction`` or ``up``.
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> q = [0.0, np.sin(0.25), 0.0, np.cos(0.25)]   # 0.5 rad about +Y, (x, y, z, w)
+    >>> round(float(dirinv.yaw_angle(q)), 6)
+    -0.5
+    """
+    return _rows_call(_core.yaw_angle, quat, direction, up, scalar_first, 0, out)
+
+
+def yaw_quat(
+    quat: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    out: Optional[np.ndarray] = None,
+) -> np.ndarray:
+    """The yaw-removing rotation g_y of each root orientation, as a quaternion.
+
+    ``g_y`` is the rotation about +up by :func:`yaw_angle`, returned with ``w >= 0`` in the
+    input's layout. ``g_y`` maps the horizontal part of ``g(r)`` onto the half-plane of ``r``
+    (the paper's "rotate r' onto the plane Y x r").
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4), or Motion
+    direction, up, scalar_first : see :func:`yaw_angle`
+    out : ndarray, shape (..., 4), optional
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions, dtype and layout of ``quat``.
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> q = [0.0, np.sin(0.25), 0.0, np.cos(0.25)]
+    >>> np.round(dirinv.yaw_quat(q), 6).tolist()   # -0.5 rad about +Y
+    [0.0, -0.247404, 0.0, 0.968912]
+    """
+    return _rows_call(_core.yaw_quat, quat, direction, up, scalar_first, 4, out)
+
+
+def canonicalize(
+    quat: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    out: Optional[np.ndarray] = None,
+) -> np.ndarray:
+    """The direction-invariant root orientation ``g_0 = g_y * g`` of each frame.
+
+    For every rotation ``R`` about the vertical, ``canonicalize(R * g)`` equals
+    ``canonicalize(g)`` (as rotations: ``q`` and ``-q`` are the same), except on a thin band
+    around frames where ``g(r)`` is vertical.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4), or Motion
+    direction, up, scalar_first : see :func:`yaw_angle`
+    out : ndarray, shape (..., 4), optional
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions in the input's dtype and layout.
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> q = [0.0, np.sin(0.25), 0.0, np.cos(0.25)]   # pure yaw: nothing is left
+    >>> np.round(dirinv.canonicalize(q), 12).tolist()
+    [0.0, 0.0, 0.0, 1.0]
+    """
+    return _rows_call(_core.canonicalize, quat, direction, up, scalar_first, 4, out)
+
+
+def clearance(
+    quat: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    out: Optional[np.ndarray] = None,
+) -> Any:
+    """Angle between ``g(r)`` and the vertical line: ``arccos(|g(r) . up|)`` in [0, pi/2].
+
+    0 means the frame sits on a singularity of this direction (its heading is undefined);
+    pi/2 means ``g(r)`` is horizontal. Computed as ``atan2(|horizontal|, |vertical|)``, which
+    stays accurate near 0 where ``arccos`` does not.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4), or Motion
+    direction, up, scalar_first : see :func:`yaw_angle`
+    out : ndarray, shape (...), optional
+
+    Returns
+    -------
+    ndarray, shape (...)
+        Radians, dtype of ``quat``; a scalar for a single quaternion.
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> pitch = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]   # +X turned to +Y
+    >>> c = dirinv.clearance(pitch, "x"), dirinv.clearance(pitch, "z")
+    >>> [round(float(a), 6) for a in c]   # X is (up to rounding) vertical, Z horizontal
+    [0.0, 1.570796]
+    """
+    return _rows_call(_core.clearance, quat, direction, up, scalar_first, 0, out)
+
+
+def to_invariant(
+    quat: Any,
+    vectors: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    out: Optional[np.ndarray] = None,
+) -> np.ndarray:
+    """Vectors rotated by the yaw-removing rotation ``g_y`` of ``quat``, in one fused pass.
+
+    Equivalent to ``rotate(yaw_quat(quat, direction), vectors)`` without the intermediate
+    array: each quaternion's yaw is computed once and applied to the vectors it broadcasts
+    over. Typical use: root-relative joint positions or velocities, world axes, (T, J, 3),
+    with root orientations ``quat[:, None, :]`` (T, 1, 4).
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4), or Motion
+    vectors : array_like, shape (..., 3)
+        Batch shapes broadcast with ``quat``'s.
+    direction, up, scalar_first : see :func:`yaw_angle`
+    out : ndarray, shape (broadcast batch..., 3), optional
+
+    Returns
+    -------
+    ndarray, shape (broadcast batch..., 3)
+        float32 only if both inputs are float32.
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> q = [0.0, np.sin(0.25), 0.0, np.cos(0.25)]   # facing turned 0.5 rad about +Y
+    >>> ahead = dirinv.rotate(q, [1.0, 0.0, 0.0])    # a step straight ahead, in the world
+    >>> np.round(dirinv.to_invariant(q, ahead), 12).tolist()
+    [1.0, 0.0, 0.0]
+    """
+    q, up, sf, motion = quat_source(quat, up, scalar_first)
+    v = floats(vectors, "vectors", 3)
+    d = resolve_direction(direction, motion if motion is not None else q, up=up, scalar_first=sf)
+    dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
+    qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
+    res = check_out(out, full + (3,), dtype)
+    qq, vv = apart(qq, res), apart(vv, res)
+    try:
+        _core.to_invariant(qq.reshape(-1), vv.reshape(-1), k, d, up, sf, res.reshape(-1))
+    except _core.RowError as e:
+        raise_row_error(
+            e, {"quat": (padded(prefix, full), q.shape[:-1]), "vectors": (full, v.shape[:-1])}
+        )
+    return res
+
+
+def canonicalize_with_vectors(
+    quat: Any,
+    vectors: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    out: Optional[Tuple[np.ndarray, np.ndarray]] = None,
+) -> Tuple[np.ndarray, np.ndarray]:
+    """:func:`canonicalize` and :func:`to_invariant` of per-frame vectors in one pass.
+
+    The preprocessing step of most pipelines: root orientations (T, 4) become yaw-free,
+    and each frame's J vectors (T, J, 3) are rotated by the same ``g_y``. Every input byte
+    is read once and every output byte written once.
+
+    Parameters
+    ----------
+    quat : array_like, shape (T..., 4), or Motion
+    vectors : array_like, shape (T..., J, 3)
+        One group of J vectors per quaternion (the batch of ``quat`` plus one axis).
+    direction, up, scalar_first : see :func:`yaw_angle`
+    out : (ndarray, ndarray), optional
+        Preallocated ``(quat_out (T..., 4), vectors_out (T..., J, 3))``.
+
+    Returns
+    -------
+    (ndarray, ndarray)
+        Canonical quaternions (input layout) and invariant vectors.
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> q = np.array([[0.0, np.sin(0.25), 0.0, np.cos(0.25)]])
+    >>> g0, v0 = dirinv.canonicalize_with_vectors(q, dirinv.rotate(q[:, None], [[1.0, 0, 0]]))
+    >>> np.round(g0, 12).tolist(), np.round(v0, 12).tolist()
+    ([[0.0, 0.0, 0.0, 1.0]], [[[1.0, 0.0, 0.0]]])
+    """
+    q, up, sf, motion = quat_source(quat, up, scalar_first)
+    v = floats(vectors, "vectors", 3)
+    d = resolve_direction(direction, motion if motion is not None else q, up=up, scalar_first=sf)
+    batch = q.shape[:-1]
+    if v.ndim < 2 or v.shape[:-2] != batch:
+        raise ValueError(
+            f"Expected `vectors` to have shape {batch + ('J', 3)} for `quat` of shape "
+            f"{q.shape}, got {v.shape}."
+        )
+    dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
+    k = v.shape[-2]
+    if out is None:
+        oq = np.empty(batch + (4,), dtype)
+        ov = np.empty(v.shape, dtype)
+    else:
+        if not isinstance(out, tuple) or len(out) != 2:
+            raise TypeError("`out` must be a tuple (quat_out, vectors_out).")
+        oq = check_out(out[0], batch + (4,), dtype, "out[0]")
+        ov = check_out(out[1], v.shape, dtype, "out[1]")
+        if np.may_share_memory(oq, ov):
+            raise ValueError("`out[0]` and `out[1]` must not overlap.")
+    qc = apart(np.ascontiguousarray(q, dtype=dtype), oq, ov)
+    vc = apart(np.ascontiguousarray(v, dtype=dtype), oq, ov)
+    try:
+        _core.canonicalize_with_vectors(
+            qc.reshape(-1), vc.reshape(-1), k, d, up, sf, oq.reshape(-1), ov.reshape(-1)
+        )
+    except _core.RowError as e:
+        raise_row_error(e, {"quat": (batch, batch), "vectors": (v.shape[:-1], v.shape[:-1])})
+    return oq, ov
