@@ -622,3 +622,16 @@ def test_axis_names_are_the_unit_axes():
             a = getattr(dirinv, fn)(q, vec)
             b = getattr(dirinv, fn)(q, scaled)
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
+
+
+@pytest.mark.parametrize("up", ["y", "z"])
+@pytest.mark.parametrize("scalar_first", [False, True])
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_up_in_root_matches_reference(up, scalar_first, dtype):
+    rng = np.random.default_rng(11)
+    q = random_quats(rng, (7, 3)).astype(dtype)
+    qq = q[..., [3, 0, 1, 2]] if scalar_first else q
+    got = dirinv.up_in_root(qq, up=up, scalar_first=scalar_first)
+    assert got.dtype == dtype and got.shape == (7, 3, 3)
+    want = reference.up_in_root(qq, up=up, scalar_first=scalar_first)
+    np.testing.assert_allclose(got, want, atol=TOL[dtype], rtol=0)

@@ -24,7 +24,7 @@ from ._features import (
     sixd_to_matrix,
     sixd_to_quat,
 )
-from ._quat import multiply, rotate
+from ._quat import multiply, rotate, up_in_root
 from ._samples import sample_path, samples
 from ._yaw import (
     canonicalize,
@@ -87,6 +87,7 @@ __all__ = [
     "sixd_to_matrix",
     "sixd_to_quat",
     "to_invariant",
+    "up_in_root",
     "yaw_angle",
     "yaw_quat",
 ]

@@ -46,9 +46,6 @@ def parse_flag(value: Any, name: str = "scalar_first") -> bool:
     raise TypeError(f"`{name}` must be True or False, got {value!r}.")
 
 
-def up_vector(up: str) -> np.ndarray:
-    """The world vertical as a float64 unit 3-vector."""
-    return np.array(AXES[parse_up(up)])
 
 
 def parse_axis(name: str, what: str = "direction") -> Vector3:
@@ -122,3 +119,26 @@ def result_dtype(*arrays: np.ndarray) -> np.dtype:
     if all(a.dtype == np.float32 for a in arrays):
         return np.dtype(np.float32)
     return np.dtype(np.float64)
+
+
+def up_index(up: str) -> Tuple[int, Tuple[int, int]]:
+    """Index of the vertical component of a 3-vector and of the two horizontal ones.
+
+    Y-up: ``(1, (0, 2))``; Z-up: ``(2, (0, 1))``.
+    """
+    return (1, (0, 2)) if parse_up(up) == "y" else (2, (0, 1))
+
+
+def wrap(a: Any) -> np.ndarray:
+    """Angles (radians) wrapped to (-pi, pi]: -pi becomes pi."""
+    return np.pi - np.mod(np.pi - np.asarray(a), 2.0 * np.pi)
+
+
+def to_xyzw(q: np.ndarray, scalar_first: bool) -> np.ndarray:
+    """Quaternions in (x, y, z, w) from the layout ``scalar_first`` names (a copy if swapped)."""
+    return q[..., [1, 2, 3, 0]] if scalar_first else q
+
+
+def from_xyzw(q: np.ndarray, scalar_first: bool) -> np.ndarray:
+    """(x, y, z, w) quaternions in the layout ``scalar_first`` names (a copy if swapped)."""
+    return q[..., [3, 0, 1, 2]] if scalar_first else q

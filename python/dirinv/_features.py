@@ -17,7 +17,16 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from . import _core
-from ._conventions import Vector3, float_array, parse_direction, parse_up
+from ._conventions import (
+    Vector3,
+    float_array,
+    from_xyzw,
+    parse_direction,
+    parse_up,
+    to_xyzw,
+    up_index,
+    wrap,
+)
 from ._direction import parse_direction_spec, resolve_direction
 from ._files import atomic_savez, open_npz
 from ._quat import multiply, rotate
@@ -83,29 +92,11 @@ def _first_bad(mask: np.ndarray) -> str:
     return "[" + ", ".join(map(str, idx)) + "]" if idx else ""
 
 
-def _to_xyzw(q: np.ndarray, scalar_first: bool) -> np.ndarray:
-    return q[..., [1, 2, 3, 0]] if scalar_first else q
-
-
-def _from_xyzw(q: np.ndarray, scalar_first: bool) -> np.ndarray:
-    return q[..., [3, 0, 1, 2]] if scalar_first else q
-
-
-def _up_index(up: str) -> Tuple[int, Tuple[int, int]]:
-    """Index of the vertical component and of the two horizontal ones."""
-    return (1, (0, 2)) if up == "y" else (2, (0, 1))
-
-
-def _wrap(a: np.ndarray) -> np.ndarray:
-    """Angles wrapped to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
-
-
 def _yaw_rotation(theta: np.ndarray, up: str) -> np.ndarray:
     """``R_up(theta)`` as (x, y, z, w) quaternions, shape ``theta.shape + (4,)``, float64."""
     half = 0.5 * np.asarray(theta, dtype=np.float64)
     q = np.zeros(half.shape + (4,))
-    q[..., _up_index(up)[0]] = np.sin(half)
+    q[..., up_index(up)[0]] = np.sin(half)
     q[..., 3] = np.cos(half)
     return q
 
@@ -199,7 +190,7 @@ def quat_to_matrix(quat: Any, *, scalar_first: bool = False) -> np.ndarray:
     >>> np.round(dirinv.quat_to_matrix(z90), 12).tolist()
     [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
     """
-    q = _to_xyzw(float_array(quat, "quat", 4), scalar_first)
+    q = to_xyzw(float_array(quat, "quat", 4), scalar_first)
     _check_finite(q, "quat")
     n = np.sqrt(np.einsum("...i,...i->...", q, q))
     if (n == 0).any():
@@ -271,7 +262,7 @@ def matrix_to_quat(matrix: Any, *, scalar_first: bool = False) -> np.ndarray:
         q[s, 3] = m[s, k, j] - m[s, j, k]
     q /= np.sqrt(np.einsum("...i,...i->...", q, q))[..., None]
     q *= np.where(q[..., 3:] < 0, -1, 1).astype(q.dtype)
-    return _from_xyzw(q, scalar_first)
+    return from_xyzw(q, scalar_first)
 
 
 def quat_to_6d(quat: Any, *, scalar_first: bool = False) -> np.ndarray:
@@ -571,7 +562,7 @@ def features(
         raise ValueError("`motion` has no frames.")
     d = _feature_direction(kind, direction, motion)
     up = parse_up(motion.up)
-    ui, hi = _up_index(up)
+    ui, hi = up_index(up)
     dt = float(motion.frame_time)
 
     m64 = dataclasses.replace(
@@ -603,7 +594,7 @@ def features(
         g = _yaw_rotation(theta, up)
         arrays["joint_pos"] = rotate(g[:, None], rel)
         arrays["joint_rot"] = _encode(multiply(g[:, None], gq), rotation)
-        arrays["yaw_rate"] = _wrap(theta[:-1] - theta[1:]) / dt
+        arrays["yaw_rate"] = wrap(theta[:-1] - theta[1:]) / dt
         arrays["root_planar_vel"] = rotate(g[:-1], root_vel)[:, list(hi)]
         arrays["joint_vel"] = rotate(g[:-1, None], vel)
 
@@ -1020,7 +1011,7 @@ def _initial_state(f: Features, initial: Any, ui: int) -> Tuple[float, np.ndarra
         if "root_pos" in initial:
             p = np.asarray(initial["root_pos"], dtype=np.float64).reshape(-1)
             if p.shape == (2,):
-                pos0[list(_up_index(f.up)[1])] = p
+                pos0[list(up_index(f.up)[1])] = p
             elif p.shape == (3,):
                 pos0 = p
             else:
@@ -1130,7 +1121,7 @@ def reconstruct(features: Features, initial: Any = None) -> Reconstruction:
     f = features
     a = _checked_arrays(f)
     up = f.up
-    ui, hi = _up_index(up)
+    ui, hi = up_index(up)
     hl = list(hi)
     dt = f.frame_time
     yaw0, pos0 = _initial_state(f, initial, ui)
@@ -1154,7 +1145,7 @@ def reconstruct(features: Features, initial: Any = None) -> Reconstruction:
         steps = rotate(inv[:-1], v)[:, hl] * dt
         rel = rotate(inv[:, None], a["joint_pos"])
         gq = multiply(inv[:, None], joint_rot)
-        yaw = _wrap(theta)
+        yaw = wrap(theta)
     root_pos[0, hl] = pos0[hl]
     root_pos[1:, hl] = pos0[hl] + np.cumsum(steps, axis=0)
     glob = root_pos[:, None] + rel

@@ -13,9 +13,9 @@ import numpy as np
 
 from . import _core
 from ._batch import Rows, apart, check_out, frames_inputs, padded
-from ._conventions import float_array, parse_flag, result_dtype
+from ._conventions import float_array, parse_flag, result_dtype, up_index
 
-__all__ = ["multiply", "rotate"]
+__all__ = ["multiply", "rotate", "up_in_root"]
 
 
 def multiply(
@@ -92,3 +92,40 @@ def rotate(
     with Rows(quat=(padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
         _core.rotate(qq.reshape(-1), vv.reshape(-1), k, parse_flag(scalar_first), res.reshape(-1))
     return res
+
+
+def up_in_root(
+    quat: Any, *, up: str = "y", scalar_first: bool = False
+) -> np.ndarray:
+    """``p_t = g_t^-1(up)``: the world vertical seen from the root, one unit 3-vector a frame.
+
+    The yaw about a root direction ``r`` is undefined exactly where ``p_t = +-r``; the
+    clearance of ``r`` is the angle between ``r`` and the line of ``p_t``.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+        Root orientations (need not be unit).
+    up : {"y", "z"}
+    scalar_first : bool
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        Unit vectors, float32 only if ``quat`` is float32.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from dirinv._quat import up_in_root
+    >>> pitch = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]   # +X turned to +Y
+    >>> np.round(up_in_root(pitch), 12).tolist()   # the vertical is the root's +X
+    [1.0, 0.0, 0.0]
+    """
+    q = float_array(quat, "quat", 4)
+    vector = np.zeros(3, dtype=q.dtype)
+    vector[up_index(up)[0]] = 1.0
+    xyz = [1, 2, 3] if parse_flag(scalar_first) else [0, 1, 2]
+    conj = q.copy()
+    conj[..., xyz] *= -1
+    return rotate(conj, vector, scalar_first=scalar_first)
