@@ -10,6 +10,8 @@ Conventions (keyword arguments of every function): ``up="y"`` or ``"z"``;
 ``scalar_first=False`` for (x, y, z, w) quaternions, ``True`` for (w, x, y, z).
 """
 
+from typing import Any
+
 from . import _core
 from ._core import get_num_threads, set_num_threads
 from ._features import (
@@ -47,7 +49,7 @@ from .search import (
 __version__ = _core.__version__
 
 
-def __getattr__(name: str):
+def __getattr__(name: str) -> Any:
     # ``dirinv.plot`` on first use, so that importing dirinv never imports matplotlib.
     if name == "plot":
         import importlib

@@ -10,13 +10,15 @@ broadcasting (:func:`frames_inputs` plans how (..., 4) quaternions meet (..., 3)
 from __future__ import annotations
 
 import math
-from typing import Any, Tuple
+from types import TracebackType
+from typing import Any, Dict, Literal, NoReturn, Optional, Tuple, Type
 
 import numpy as np
 
 from . import _core
 from ._conventions import float_array
 
+Shape = Tuple[int, ...]
 _FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
 
 
@@ -50,7 +52,8 @@ def apart(arr: np.ndarray, *outs: np.ndarray) -> np.ndarray:
     the core borrows inputs and outputs separately and must never see them overlap."""
     for o in outs:  # a plain loop: this runs on every call, so no generator
         if np.may_share_memory(arr, o):
-            return arr.copy()
+            copy: np.ndarray = arr.copy()
+            return copy
     return arr
 
 
@@ -82,13 +85,18 @@ class Rows:
     def __enter__(self) -> Rows:
         return self
 
-    def __exit__(self, exc_type, exc, tb) -> bool:
-        if exc_type is not None and issubclass(exc_type, _core.RowError):
+    def __exit__(
+        self,
+        exc_type: Optional[Type[BaseException]],
+        exc: Optional[BaseException],
+        tb: Optional[TracebackType],
+    ) -> Literal[False]:
+        if exc is not None and isinstance(exc, _core.RowError):
             raise_row_error(exc, self.shapes)
         return False
 
 
-def raise_row_error(exc: BaseException, shapes: dict) -> None:
+def raise_row_error(exc: BaseException, shapes: Dict[str, Tuple[Shape, Shape]]) -> NoReturn:
     """Rewrites a core row error in terms of the caller's arrays (what :class:`Rows` does;
     the hot paths call it from a plain ``except``, which costs nothing when nothing fails)."""
     _msg, arg, row, kind = exc.args
@@ -108,7 +116,7 @@ def scalar_or_array(res: np.ndarray, out: Any) -> Any:
     return res
 
 
-def frames_plan(qbatch: Tuple[int, ...], vbatch: Tuple[int, ...]):
+def frames_plan(qbatch: Shape, vbatch: Shape) -> Tuple[Shape, Shape, int]:
     """How quaternions (qbatch) meet vectors (vbatch): the broadcast shape S split as P + K,
     where the quaternions vary only over P and are constant over the trailing K part."""
     try:
@@ -125,7 +133,9 @@ def frames_plan(qbatch: Tuple[int, ...], vbatch: Tuple[int, ...]):
     return full, qpad, split
 
 
-def frames_inputs(q: np.ndarray, v: np.ndarray, dtype: np.dtype):
+def frames_inputs(
+    q: np.ndarray, v: np.ndarray, dtype: np.dtype
+) -> Tuple[np.ndarray, np.ndarray, int, Shape, Shape]:
     qb, vb = q.shape[:-1], v.shape[:-1]
     if len(qb) >= 2 and qb[-1] == 1 and qb[-2] != 1 and qb[:-1] == vb[:-1]:
         # Fast path of the common case, quat (..., T, 1, 4) with vectors (..., T, J, 3): the

@@ -48,7 +48,10 @@ def atomic_savez(path: Union[str, Path], **arrays: Any) -> Path:
 
 def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
     """Write ``data`` to ``path`` via a temporary file and ``os.replace``."""
-    return _atomic_write(Path(path), lambda f: f.write(data))
+    def write(f: BinaryIO) -> None:
+        f.write(data)
+
+    return _atomic_write(Path(path), write)
 
 
 def open_npz(path: Any, what: str) -> Any:

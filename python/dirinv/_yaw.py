@@ -145,7 +145,8 @@ def yaw_quat(
     >>> np.round(dirinv.yaw_quat(q), 6).tolist()   # -0.5 rad about +Y
     [0.0, -0.247404, 0.0, 0.968912]
     """
-    return _rows_call(_core.yaw_quat, quat, direction, up, scalar_first, 4, out)
+    res: np.ndarray = _rows_call(_core.yaw_quat, quat, direction, up, scalar_first, 4, out)
+    return res
 
 
 def canonicalize(
@@ -180,7 +181,8 @@ def canonicalize(
     >>> np.round(dirinv.canonicalize(q), 12).tolist()
     [0.0, 0.0, 0.0, 1.0]
     """
-    return _rows_call(_core.canonicalize, quat, direction, up, scalar_first, 4, out)
+    res: np.ndarray = _rows_call(_core.canonicalize, quat, direction, up, scalar_first, 4, out)
+    return res
 
 
 def clearance(

@@ -38,6 +38,7 @@ from ._features import features
 from ._samples import samples
 from ._yaw import clearance
 from .io import read_motion
+from .motion import Motion
 from .search import motion_direction
 
 MOTION_SUFFIXES = (".bvh", ".txt", ".json")
@@ -116,7 +117,7 @@ class Progress:
         sys.stderr.flush()
 
 
-def _read(path: Path, up: Optional[str]):
+def _read(path: Path, up: Optional[str]) -> Motion:
     if _is_character_file(path):
         raise ValueError(f"{path}: a DeepMimic character file, not a motion clip")
     if up is not None and path.suffix.lower() == ".bvh":

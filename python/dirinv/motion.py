@@ -18,7 +18,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 import numpy as np
 
 from ._batch import floats
-from ._conventions import float_array, parse_direction, parse_flag, parse_up
+from ._conventions import Vector3, float_array, parse_direction, parse_flag, parse_up
 from ._quat import multiply, rotate
 
 PathLike = Union[str, "Path"]
@@ -301,12 +301,17 @@ class Motion:
                 local_pos=z["local_pos"] if "local_pos" in z else None,
             )
             # Exactly as saved (the constructor's renormalisation may move the last bit).
-            m.facing = tuple(float(c) for c in z["facing"])
-            m.lateral = tuple(float(c) for c in z["lateral"])
+            m.facing = _vector3(z["facing"])
+            m.lateral = _vector3(z["lateral"])
             return m
 
 
 _UP = ("y", "z")
+
+
+def _vector3(x: Any) -> Vector3:
+    a, b, c = (float(v) for v in x)
+    return (a, b, c)
 
 
 def motion_conventions(motion: Motion, up: Any, scalar_first: Any) -> Tuple[str, bool]:

@@ -15,7 +15,7 @@ Examples
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Tuple
 
 import numpy as np
 
@@ -64,7 +64,8 @@ def parse_direction(direction: Any) -> np.ndarray:
     if v.shape != (3,) or not np.all(np.isfinite(v)) or not np.any(v):
         raise ValueError(f"direction must be a finite non-zero 3-vector, got {direction!r}")
     v = v / np.max(np.abs(v))
-    return v / np.linalg.norm(v)
+    unit: np.ndarray = v / np.linalg.norm(v)
+    return unit
 
 
 def _xyzw(quat: Any, scalar_first: bool) -> np.ndarray:
@@ -74,7 +75,8 @@ def _xyzw(quat: Any, scalar_first: bool) -> np.ndarray:
         q = q[..., [1, 2, 3, 0]]
     # Divide by the largest magnitude first so tiny or huge quaternions do not under/overflow.
     q = q / np.max(np.abs(q), axis=-1, keepdims=True)
-    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+    unit: np.ndarray = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    return unit
 
 
 def _layout(q_xyzw: np.ndarray, scalar_first: bool) -> np.ndarray:
@@ -110,15 +112,18 @@ def heading(v: Any, up: str = "y") -> np.ndarray:
     Y-up: ``atan2(-v_z, v_x)``; Z-up: ``atan2(v_y, v_x)``; 0 for a vertical ``v``.
     """
     v = np.asarray(v, dtype=np.float64)
+    angle: np.ndarray
     if parse_up(up) == "y":
-        return np.arctan2(-v[..., 2], v[..., 0])
-    return np.arctan2(v[..., 1], v[..., 0])
+        angle = np.arctan2(-v[..., 2], v[..., 0])
+    else:
+        angle = np.arctan2(v[..., 1], v[..., 0])
+    return angle
 
 
 def _horizontal_norm(v: np.ndarray, up: str) -> np.ndarray:
-    if up == "y":
-        return np.hypot(v[..., 0], v[..., 2])
-    return np.hypot(v[..., 0], v[..., 1])
+    h = (0, 2) if up == "y" else (0, 1)
+    norm: np.ndarray = np.hypot(v[..., h[0]], v[..., h[1]])
+    return norm
 
 
 def _wrap(a: np.ndarray) -> np.ndarray:
@@ -126,7 +131,9 @@ def _wrap(a: np.ndarray) -> np.ndarray:
     return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
 
 
-def yaw_angle(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+def yaw_angle(
+    quat: Any, direction: Any = "x", *, up: str = "y", scalar_first: bool = False
+) -> np.ndarray:
     """theta = wrap(heading(r) - heading(g(r))), 0 where g(r) is vertical."""
     up = parse_up(up)
     r = parse_direction(direction)
@@ -135,7 +142,9 @@ def yaw_angle(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
     return np.where(_horizontal_norm(rp, up) == 0.0, 0.0, theta)
 
 
-def yaw_quat(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+def yaw_quat(
+    quat: Any, direction: Any = "x", *, up: str = "y", scalar_first: bool = False
+) -> np.ndarray:
     """g_y: rotation about +up by yaw_angle, w >= 0, in the input's layout."""
     up = parse_up(up)
     half = 0.5 * yaw_angle(quat, direction, up=up, scalar_first=scalar_first)
@@ -147,32 +156,44 @@ def yaw_quat(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
     return _layout(q, scalar_first)
 
 
-def canonicalize(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+def canonicalize(
+    quat: Any, direction: Any = "x", *, up: str = "y", scalar_first: bool = False
+) -> np.ndarray:
     """g_0 = g_y * g, in the input's layout."""
     gy = _xyzw(yaw_quat(quat, direction, up=up, scalar_first=scalar_first), scalar_first)
     return _layout(_hamilton(gy, _xyzw(quat, scalar_first)), scalar_first)
 
 
-def clearance(quat, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+def clearance(
+    quat: Any, direction: Any = "x", *, up: str = "y", scalar_first: bool = False
+) -> np.ndarray:
     """arccos(|g(r) . up|), evaluated as atan2(|horizontal|, |vertical|)."""
     up = parse_up(up)
     r = parse_direction(direction)
     rp = _rotate_xyzw(_xyzw(quat, scalar_first), r)
     vertical = rp[..., 1] if up == "y" else rp[..., 2]
-    return np.arctan2(_horizontal_norm(rp, up), np.abs(vertical))
+    angle: np.ndarray = np.arctan2(_horizontal_norm(rp, up), np.abs(vertical))
+    return angle
 
 
-def rotate(quat, vectors, *, scalar_first=False) -> np.ndarray:
+def rotate(quat: Any, vectors: Any, *, scalar_first: bool = False) -> np.ndarray:
     """Vectors rotated by unit quaternions, NumPy broadcasting of the batches."""
     return _rotate_xyzw(_xyzw(quat, scalar_first), np.asarray(vectors, dtype=np.float64))
 
 
-def multiply(a, b, *, scalar_first=False) -> np.ndarray:
+def multiply(a: Any, b: Any, *, scalar_first: bool = False) -> np.ndarray:
     """a * b of the normalised inputs, in the inputs' layout."""
     return _layout(_hamilton(_xyzw(a, scalar_first), _xyzw(b, scalar_first)), scalar_first)
 
 
-def to_invariant(quat, vectors, direction="x", *, up="y", scalar_first=False) -> np.ndarray:
+def to_invariant(
+    quat: Any,
+    vectors: Any,
+    direction: Any = "x",
+    *,
+    up: str = "y",
+    scalar_first: bool = False,
+) -> np.ndarray:
     """Vectors rotated by g_y of quat."""
     gy = yaw_quat(quat, direction, up=up, scalar_first=scalar_first)
     return rotate(gy, vectors, scalar_first=scalar_first)
@@ -181,7 +202,7 @@ def to_invariant(quat, vectors, direction="x", *, up="y", scalar_first=False) ->
 # ----------------------------------------------------------------------------- search
 
 
-def up_in_root(quat, *, up="y", scalar_first=False) -> np.ndarray:
+def up_in_root(quat: Any, *, up: str = "y", scalar_first: bool = False) -> np.ndarray:
     """p_t = g_t^{-1}(up): the world vertical seen from the root, shape (..., 3)."""
     q = _xyzw(quat, scalar_first)
     conj = q * np.array([-1.0, -1.0, -1.0, 1.0])
@@ -205,7 +226,7 @@ def fibonacci_sphere(n: int) -> np.ndarray:
     return np.concatenate([upper, lower]) if n else np.zeros((0, 3))
 
 
-def _worst(p: np.ndarray, r: np.ndarray):
+def _worst(p: np.ndarray, r: np.ndarray) -> Tuple[float, int, float]:
     """(max_t |r . p_t|, lowest t attaining it, clearance at that frame)."""
     d = np.abs(p @ r)
     t = int(np.argmax(d))
@@ -213,7 +234,15 @@ def _worst(p: np.ndarray, r: np.ndarray):
     return float(d[t]), t, clearance
 
 
-def grid_direction(quat, samples=4096, *, up="y", scalar_first=False, lattice=None, block=64):
+def grid_direction(
+    quat: Any,
+    samples: int = 4096,
+    *,
+    up: str = "y",
+    scalar_first: bool = False,
+    lattice: Any = None,
+    block: int = 64,
+) -> Tuple[int, np.ndarray, float, int, float]:
     """Algorithm 1 of Ma et al. (2019), plainly: score every lattice direction by its worst
     frame, max_t |r . p_t|, and keep the lowest score (ties: lowest index).
 
@@ -231,7 +260,9 @@ def grid_direction(quat, samples=4096, *, up="y", scalar_first=False, lattice=No
     return i, dirs[i], m, t, c
 
 
-def hull_direction(quat, *, up="y", scalar_first=False, points=None):
+def hull_direction(
+    quat: Any, *, up: str = "y", scalar_first: bool = False, points: Any = None
+) -> Tuple[np.ndarray, float, int, float]:
     """The exact optimum through scipy.spatial.ConvexHull (Qhull) of {+-p_t}.
 
     max_t |r . p_t| is the support function of K = conv{+-p_t}; its minimum over unit r is
@@ -239,7 +270,7 @@ def hull_direction(quat, *, up="y", scalar_first=False, points=None):
     Returns ``(direction, max_dot, worst_frame, clearance)``. Needs scipy; the clip must not
     be degenerate (all p_t on one great circle or on one line). ``points`` gives p_t directly.
     """
-    from scipy.spatial import ConvexHull
+    from scipy.spatial import ConvexHull  # optional dependency: scipy
 
     if points is None:
         p = up_in_root(np.asarray(quat).reshape(-1, 4), up=up, scalar_first=scalar_first)
