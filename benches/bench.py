@@ -473,7 +473,7 @@ def other_bench(module: str, quick: bool, notes: List[str]) -> Optional[List[dic
 
 
 def check_targets(rows, gbs, gbs2, ratio, ov, mem) -> List[dict]:
-    """The speed targets of issue 5, evaluated on this run's largest batch."""
+    """The speed targets, evaluated on this run's largest batch."""
     big = max(r["frames"] for r in rows)
 
     def row(impl, dtype):
@@ -635,7 +635,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     )
 
     targets = check_targets(rows, gbs, gbs2, ratio, ov, mem)
-    print(f"\ntargets of issue 5 at the largest batch (T = {big}):")
+    print(f"\ntargets at the largest batch (T = {big}):")
     for t in targets:
         print(f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {t['value']}")
 

@@ -1,4 +1,4 @@
-"""Issue 2's first benchmark: dirinv against its own pure-NumPy reference (dirinv.reference).
+"""The first benchmark: dirinv against its own pure-NumPy reference (dirinv.reference).
 
 131,072 frames x 24 joint vectors, float64 and float32: canonicalize the root quaternions
 and rotate the root-relative joint vectors by g_y (to_invariant), both sides doing the same

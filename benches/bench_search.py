@@ -1,9 +1,9 @@
 """Benchmark of the motion-direction search against the NumPy / scipy references.
 
-    python benches/bench_search.py          # issue 3 sizes (~3 min: scipy dominates)
+    python benches/bench_search.py          # full sizes (~3 min: scipy dominates)
     python benches/bench_search.py --quick  # smaller sizes, seconds
 
-Cases (issue 3): the grid search (Algorithm 1) with N = 4,096 lattice directions over
+Cases: the grid search (Algorithm 1) with N = 4,096 lattice directions over
 T = 100,000 frames against ``dirinv.reference.grid_direction`` (blocked NumPy), and the
 exact optimum at T = 1e4, 1e5, 1e6 against ``dirinv.reference.hull_direction``
 (scipy.spatial.ConvexHull of {+-p_t}), on the same points in one run.

@@ -151,3 +151,15 @@ def test_motion_axis_names_and_search_results_as_direction():
     assert np.array_equal(dirinv.yaw_angle(m, "lateral"), dirinv.yaw_angle(m, m.lateral))
     with pytest.raises(ValueError, match="names an axis of a Motion"):
         dirinv.yaw_angle(m.root_quat, "facing")
+
+
+def test_readme_python_example_runs_as_written_from_any_folder(tmp_path, monkeypatch):
+    """The README's Python example, exactly as printed, from a folder with nothing beside it."""
+    readme = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    start = readme.index("```python\n") + len("```python\n")
+    code = readme[start : readme.index("```", start)]
+    monkeypatch.chdir(tmp_path)
+    namespace: dict = {}
+    exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - the README's own code
+    back, m = namespace["back"], namespace["m"]
+    np.testing.assert_allclose(back.global_positions, m.global_positions(), atol=1e-9)

@@ -1,4 +1,4 @@
-"""Motion-direction search (issue 3): grid (Algorithm 1), exact optimum, auto policy, report."""
+"""Motion-direction search: grid (Algorithm 1), exact optimum, auto policy, report."""
 
 from __future__ import annotations
 
