@@ -1,8 +1,11 @@
-"""The ``dirinv`` command line on real data: analyze, features, plots, failures, atomicity."""
+"""The ``dirinv`` command line: analyze, features, plots, failures, atomicity, and what a new
+user hits first (argument mistakes give a message naming the argument, exit status 2 for bad
+arguments, never a traceback)."""
 
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -15,6 +18,7 @@ from dirinv import cli
 
 DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
 needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="../shared/data is absent")
+SAMPLE = dirinv.samples()[0]
 
 
 def _run(*args: str) -> subprocess.CompletedProcess:
@@ -163,3 +167,135 @@ def test_readme_python_example_runs_as_written_from_any_folder(tmp_path, monkeyp
     exec(compile(code, "README.md", "exec"), namespace)  # noqa: S102 - the README's own code
     back, m = namespace["back"], namespace["m"]
     np.testing.assert_allclose(back.global_positions, m.global_positions(), atol=1e-9)
+
+
+# ----------------------------------------------------------------------------- the main job
+
+
+def test_analyze_prints_every_sample_clip():
+    res = _run("analyze")
+    assert res.returncode == 0, res.stderr
+    names = [p.name for p in dirinv.samples()]
+    assert names, "no bundled samples"
+    for name in names:
+        assert name in res.stdout, f"{name} missing from:\n{res.stdout}"
+    assert "Traceback" not in res.stderr
+
+
+def test_analyze_json_matches_the_library():
+    res = _run("analyze", "--json")
+    assert res.returncode == 0, res.stderr
+    rows = {r["clip"]: r for r in json.loads(res.stdout)}
+    assert set(rows) == {p.name for p in dirinv.samples()}
+    walk = dirinv.sample_path("walk")
+    frames = json.loads(walk.read_text(encoding="utf-8"))["Frames"]
+    root = [f[4:8] for f in frames]
+    want = float(dirinv.clearance(root, "x", scalar_first=True).min())
+    assert abs(rows[walk.name]["clearance_x_deg"] - want * 180 / 3.141592653589793) < 1e-9
+    assert rows[walk.name]["frames"] == len(frames)
+
+
+def test_version_flag():
+    res = _run("--version")
+    assert res.returncode == 0
+    assert dirinv.__version__ in res.stdout
+
+
+# ----------------------------------------------------------------------------- argument mistakes
+
+
+def _main(capsys, *args):
+    rc = cli.main([str(a) for a in args])
+    out = capsys.readouterr()
+    assert "Traceback" not in out.err
+    return rc, out.out, out.err
+
+
+def test_features_out_is_a_file(tmp_path, capsys):
+    target = tmp_path / "taken"
+    target.write_text("x")
+    rc, _, err = _main(capsys, "features", SAMPLE, "--out", target)
+    assert rc == 2
+    assert f"--out {target}: cannot create the folder: a file of that name exists" in err
+
+
+def test_analyze_plot_is_a_file(tmp_path, capsys):
+    target = tmp_path / "taken"
+    target.write_text("x")
+    rc, out, err = _main(capsys, "analyze", SAMPLE, "--plot", target)
+    assert rc == 2 and out == ""
+    assert "--plot" in err and "cannot create the folder" in err
+
+
+@pytest.mark.parametrize(
+    "direction, words",
+    [("foo", "got 'foo'"), ("0,0,0", "non-zero 3-vector"), ("1,2", "got shape (2,)")],
+)
+def test_features_bad_direction_is_checked_once_up_front(tmp_path, capsys, direction, words):
+    rc, out, err = _main(
+        capsys, "features", SAMPLE, "--out", tmp_path / "o", "--direction", direction
+    )
+    assert rc == 2 and out == ""
+    assert err.startswith("error: --direction") and words in err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("deg", ["-5", "120"])
+def test_analyze_min_clearance_out_of_range(capsys, deg):
+    rc, out, err = _main(capsys, "analyze", SAMPLE, "--min-clearance", deg)
+    assert rc == 2 and out == ""
+    assert "--min-clearance must be between 0 and 90 degrees" in err
+
+
+def test_missing_file_reason_is_not_repeated(tmp_path, capsys):
+    missing = tmp_path / "nope.bvh"
+    rc, _, err = _main(capsys, "analyze", missing)
+    assert rc == 1
+    assert f"error: {missing}: no such file or directory" in err
+    assert "Errno" not in err
+
+
+def test_table_has_no_trailing_spaces(capsys):
+    rc, out, _ = _main(capsys, "analyze", SAMPLE)
+    assert rc == 0
+    assert all(line == line.rstrip() for line in out.splitlines())
+
+
+def test_readme_sample_output_matches_the_command(capsys):
+    readme = Path(__file__).parents[1] / "README.md"
+    text = readme.read_text()
+    block = re.search(r"```text\n\$ dirinv analyze[^\n]*\n(.*?)```", text, re.S)
+    assert block, "README lost its `dirinv analyze` sample output"
+    rc, out, _ = _main(capsys, "analyze")
+    assert rc == 0
+    assert block.group(1) == out, "README's `dirinv analyze` output is stale: paste the new one"
+
+
+def test_features_npz_metadata_is_self_describing(tmp_path, capsys):
+    rc, out, _ = _main(capsys, "features", SAMPLE, "--out", tmp_path)
+    assert rc == 0
+    z = np.load(out.split()[0])
+    assert z["direction"].shape == (3,) and 0 <= float(z["clearance"]) <= np.pi / 2
+    assert str(z["source"]) == str(Path(SAMPLE).resolve())
+    assert str(z["version"]) == dirinv.__version__
+    conv = str(z["conventions"])
+    for words in ("(x, y, z, w)", "clearance: min over frames", "radians", "up='y'"):
+        assert words in conv
+
+
+def test_analyze_table_says_where_the_plots_went(tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    rc, out, _ = _main(capsys, "analyze", SAMPLE, "--plot", tmp_path / "plots")
+    assert rc == 0
+    assert out.splitlines()[-1] == f"plots: 3 PNG files in {tmp_path / 'plots'}"
+    assert len(list((tmp_path / "plots").glob("*.png"))) == 3
+
+
+@pytest.mark.parametrize("kind, direction", [("gf", "z"), ("gf", "1,0,0"), ("dif", "exact")])
+def test_features_direction_with_gf_or_dif_is_a_usage_error(tmp_path, capsys, kind, direction):
+    args = ["features", SAMPLE, "--out", tmp_path / "o", "--kind", kind]
+    rc, out, err = _main(capsys, *args, "--direction", direction)
+    assert rc == 2 and out == ""
+    assert "--direction applies to --kind dim only" in err
+    rc, out, _ = _main(capsys, *args)
+    assert rc == 0 and out.strip().endswith(".npz")

@@ -143,3 +143,10 @@ def test_a_yaw_about_the_direction_itself_leaves_clearance(g, direction, up):
         <= tol
     )
     assert abs(dirinv.clearance(g2, direction, up=up) - c) <= 1e-12
+
+
+def test_pure_yaw_is_removed():
+    phi = 0.7
+    q = np.array([0.0, np.sin(phi / 2), 0.0, np.cos(phi / 2)])
+    assert np.isclose(dirinv.yaw_angle(q), -phi)
+    assert np.allclose(np.abs(dirinv.canonicalize(q)), [0, 0, 0, 1])

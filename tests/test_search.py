@@ -426,3 +426,11 @@ def test_gil_is_released_during_the_search():
     gaps = np.diff([state["start"], *during, state["end"]])
     # Holding the GIL would freeze this loop for the whole call.
     assert gaps.max() < 0.5 * duration, (gaps.max(), duration)
+
+
+def test_min_clearance_in_degrees_is_caught():
+    q = np.array([[0.0, 0, 0, 1]])
+    with pytest.raises(ValueError, match=r"pass np\.radians\(30\)"):
+        dirinv.motion_direction(q, method="auto", min_clearance=30)
+    with pytest.raises(ValueError, match=r"`min_clearance` must be an angle in \[0, pi/2\]"):
+        dirinv.clearance_report(q, min_clearance=-0.1)
