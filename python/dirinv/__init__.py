@@ -12,19 +12,10 @@ Conventions (keyword arguments of every function): ``up="y"`` or ``"z"``;
 
 from . import _core
 from ._core import get_num_threads, set_num_threads
-from ._features import (
-    Features,
-    Reconstruction,
-    features,
-    matrix_to_quat,
-    quat_to_6d,
-    quat_to_matrix,
-    reconstruct,
-    sign_continuous,
-    sixd_to_matrix,
-    sixd_to_quat,
-)
+from ._feature_set import Features
+from ._features import features
 from ._quat import multiply, rotate, up_in_root
+from ._reconstruct import Reconstruction, reconstruct
 from ._samples import sample_path, samples
 from ._yaw import (
     canonicalize,
@@ -36,6 +27,16 @@ from ._yaw import (
 )
 from .io import MotionFileError, read_bvh, read_deepmimic, read_motion
 from .motion import Motion
+from .rotations import (
+    matrix_to_quat,
+    matrix_to_sixd,
+    quat_to_matrix,
+    quat_to_sixd,
+    sign_continuous,
+    sixd_to_matrix,
+    sixd_to_quat,
+)
+from .rotations import quat_to_6d as quat_to_6d  # deprecated alias, kept out of __all__
 from .search import (
     ClearanceReport,
     MotionDirection,
@@ -67,13 +68,14 @@ __all__ = [
     "fibonacci_sphere",
     "get_num_threads",
     "matrix_to_quat",
+    "matrix_to_sixd",
     "Motion",
     "MotionFileError",
     "motion_direction",
     "MotionDirection",
     "multiply",
-    "quat_to_6d",
     "quat_to_matrix",
+    "quat_to_sixd",
     "reconstruct",
     "Reconstruction",
     "read_bvh",

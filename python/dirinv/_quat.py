@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Any, Optional
 
 import numpy as np
+from numpy.typing import NDArray
 
 from . import _core
 from ._batch import Rows, apart, check_out, frames_inputs, padded
@@ -129,3 +130,25 @@ def up_in_root(
     conj = q.copy()
     conj[..., xyz] *= -1
     return rotate(conj, vector, scalar_first=scalar_first)
+
+
+# Helpers of the feature modules (pure NumPy, float64, (x, y, z, w)); not exported.
+
+
+def rotation_about_up(theta: Any, up: str) -> NDArray[np.float64]:
+    """``R_up(theta)``: rotations by ``theta`` radians about +up, as (x, y, z, w) quaternions.
+
+    Shape ``theta.shape + (4,)``, float64, ``w >= 0`` for ``|theta| <= pi``.
+    """
+    half = 0.5 * np.asarray(theta, dtype=np.float64)
+    q = np.zeros(half.shape + (4,))
+    q[..., up_index(up)[0]] = np.sin(half)
+    q[..., 3] = np.cos(half)
+    return q
+
+
+def conjugate(quat: NDArray[Any]) -> NDArray[Any]:
+    """(x, y, z, w) quaternions with the vector part negated (the inverse of unit ones), a copy."""
+    out = quat.copy()
+    out[..., :3] *= -1.0
+    return out

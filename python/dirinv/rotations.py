@@ -1,0 +1,375 @@
+"""Rotation encodings for learning: quaternions, matrices and the continuous 6D representation.
+
+Quaternions are (x, y, z, w) with ``scalar_first=False`` and (w, x, y, z) with
+``scalar_first=True``; matrices act on column vectors (``R @ v`` = ``dirinv.rotate(q, v)``);
+"sixd" is the first two columns of the matrix, ``(R00, R10, R20, R01, R11, R21)`` (Zhou et al.,
+CVPR 2019). Every function keeps the input's dtype (float32 or float64; other numbers become
+float64), works on any batch shape and names the first bad row of an invalid input.
+
+Conversions, named ``<from>_to_<to>``: :func:`quat_to_matrix`, :func:`matrix_to_quat`,
+:func:`quat_to_sixd`, :func:`sixd_to_quat`, :func:`matrix_to_sixd`, :func:`sixd_to_matrix`.
+Quaternions coming out are unit with ``w >= 0``; 6D vectors going in need not be orthonormal
+(Gram-Schmidt, as for a network's prediction).
+
+:func:`sign_continuous` removes ``q -> -q`` flips along a time axis. ``quat_to_6d`` is the
+deprecated old name of :func:`quat_to_sixd`.
+"""
+
+from __future__ import annotations
+
+import warnings
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ._conventions import float_array, from_xyzw, to_xyzw
+
+__all__ = [
+    "matrix_to_quat",
+    "matrix_to_sixd",
+    "quat_to_matrix",
+    "quat_to_sixd",
+    "sign_continuous",
+    "sixd_to_matrix",
+    "sixd_to_quat",
+]
+
+#: float32 or float64 arrays: every function here keeps its input's precision.
+FloatArray = NDArray[np.floating[Any]]
+
+
+def _first_bad(mask: ArrayLike) -> str:
+    """The index of the first True entry of ``mask`` as text, ``"[i, j]"`` (``""`` for 0-d)."""
+    mask = np.asarray(mask)
+    idx = tuple(int(i) for i in np.unravel_index(int(np.argmax(mask)), mask.shape))
+    return "[" + ", ".join(map(str, idx)) + "]" if idx else ""
+
+
+def _check_finite(arr: FloatArray, name: str) -> None:
+    """Raise ``ValueError`` naming the first non-finite row of ``arr`` (rows = last axis)."""
+    bad = ~np.isfinite(arr).all(axis=-1)
+    if bad.any():
+        raise ValueError(f"{name}{_first_bad(bad)} is not finite (NaN or infinity).")
+
+
+def _matrices(matrix: Any) -> FloatArray:
+    """``matrix`` as a finite float array of shape (..., 3, 3)."""
+    m = np.asarray(matrix)
+    if m.ndim < 2 or m.shape[-2:] != (3, 3):
+        raise ValueError(f"Expected `matrix` to have shape (..., 3, 3), got {m.shape}.")
+    flat: FloatArray = float_array(m.reshape(m.shape[:-2] + (9,)), "matrix", 9)
+    _check_finite(flat, "matrix")
+    return flat.reshape(flat.shape[:-1] + (3, 3))
+
+
+def sign_continuous(quat: Any, axis: int = 0, *, scalar_first: bool = False) -> FloatArray:
+    """Flip quaternions ``q -> -q`` so that consecutive ones along ``axis`` never point apart.
+
+    ``q`` and ``-q`` are the same rotation; a network fed raw quaternions sees a jump of
+    length 2 wherever a file or an algorithm switches hemispheres. The first quaternion along
+    ``axis`` is put in the ``w >= 0`` hemisphere, and each next one is ``q`` or ``-q``,
+    whichever has a non-negative dot product with its (already fixed) predecessor. Values
+    are not normalised; only signs change.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+    axis : int
+        The time axis among the batch axes (not the last, component axis).
+    scalar_first : bool
+        Layout: (w, x, y, z) if True, (x, y, z, w) if False (only used to find ``w``).
+
+    Returns
+    -------
+    ndarray, same shape and dtype as ``quat``
+        ``out[t] = +-quat[t]`` with ``dot(out[t], out[t+1]) >= 0`` along ``axis``.
+
+    Raises
+    ------
+    ValueError
+        Wrong trailing dimension, an ``axis`` out of range, non-finite rows.
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> q = np.array([[0, 0, 0.1, 0.995], [0, 0, -0.2, -0.98], [0, 0, 0.3, 0.954]])
+    >>> dirinv.sign_continuous(q)[:, 3].tolist()
+    [0.995, 0.98, 0.954]
+    """
+    q: FloatArray = float_array(quat, "quat", 4)
+    nb = q.ndim - 1
+    if nb == 0 or not -nb <= axis < nb:
+        raise ValueError(
+            f"`axis` = {axis} is out of range for `quat` of shape {q.shape} "
+            f"({nb} batch axes; the last axis holds the components)."
+        )
+    _check_finite(q, "quat")
+    ax = axis % nb
+    qm = np.moveaxis(q, ax, 0)
+    if qm.shape[0] == 0:
+        return q.copy()
+    w = qm[0, ..., 0 if scalar_first else 3]
+    first = np.where(w < 0, -1, 1).astype(np.int8)
+    steps = np.where(np.einsum("...i,...i->...", qm[1:], qm[:-1]) < 0, -1, 1).astype(np.int8)
+    signs = np.cumprod(np.concatenate([first[None], steps], axis=0), axis=0, dtype=np.int8)
+    out = qm * signs[..., None].astype(q.dtype)
+    return np.ascontiguousarray(np.moveaxis(out, 0, ax))
+
+
+def quat_to_matrix(quat: Any, *, scalar_first: bool = False) -> FloatArray:
+    """Rotation matrices of (normalised) quaternions.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+    scalar_first : bool
+        (w, x, y, z) if True, (x, y, z, w) if False.
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+        ``R`` with ``R @ v`` = ``dirinv.rotate(quat, v)``; dtype of ``quat``.
+
+    Raises
+    ------
+    ValueError
+        Wrong trailing dimension, zero-norm or non-finite rows (the first is named).
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> z90 = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]
+    >>> np.round(dirinv.quat_to_matrix(z90), 12).tolist()
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    """
+    q: FloatArray = to_xyzw(float_array(quat, "quat", 4), scalar_first)
+    _check_finite(q, "quat")
+    n = np.sqrt(np.einsum("...i,...i->...", q, q))
+    if (n == 0).any():
+        raise ValueError(f"quat{_first_bad(n == 0)} has zero norm.")
+    q = q / n[..., None]
+    x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(q.shape[:-1] + (3, 3), dtype=q.dtype)
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - z * w)
+    out[..., 0, 2] = 2 * (x * z + y * w)
+    out[..., 1, 0] = 2 * (x * y + z * w)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - x * w)
+    out[..., 2, 0] = 2 * (x * z - y * w)
+    out[..., 2, 1] = 2 * (y * z + x * w)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
+def matrix_to_quat(matrix: Any, *, scalar_first: bool = False) -> FloatArray:
+    """Unit quaternions (``w >= 0``) of rotation matrices (Shepperd's method, stable everywhere).
+
+    Parameters
+    ----------
+    matrix : array_like, shape (..., 3, 3)
+        Rotation matrices (orthonormal, determinant +1; not checked).
+    scalar_first : bool
+        Layout of the result.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        dtype of ``matrix`` (float32 or float64).
+
+    Raises
+    ------
+    ValueError
+        Wrong trailing shape or non-finite matrices.
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> R = [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]   # 90 deg about Z
+    >>> np.round(dirinv.matrix_to_quat(R), 6).tolist()
+    [0.0, 0.0, 0.707107, 0.707107]
+    """
+    m = _matrices(matrix)
+    diag = np.stack([m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]], axis=-1)
+    trace = diag.sum(axis=-1)
+    choice = np.argmax(np.concatenate([diag, trace[..., None]], axis=-1), axis=-1)
+    q = np.empty(m.shape[:-2] + (4,), dtype=m.dtype)
+    # Largest of the trace: w is the big component.
+    s = choice == 3
+    q[s, 3] = 1 + trace[s]
+    q[s, 0] = m[s, 2, 1] - m[s, 1, 2]
+    q[s, 1] = m[s, 0, 2] - m[s, 2, 0]
+    q[s, 2] = m[s, 1, 0] - m[s, 0, 1]
+    for i in range(3):  # largest diagonal entry i: component i is the big one
+        j, k = (i + 1) % 3, (i + 2) % 3
+        s = choice == i
+        q[s, i] = 1 - trace[s] + 2 * m[s, i, i]
+        q[s, j] = m[s, j, i] + m[s, i, j]
+        q[s, k] = m[s, k, i] + m[s, i, k]
+        q[s, 3] = m[s, k, j] - m[s, j, k]
+    q /= np.sqrt(np.einsum("...i,...i->...", q, q))[..., None]
+    q *= np.where(q[..., 3:] < 0, -1, 1).astype(q.dtype)
+    result: FloatArray = from_xyzw(q, scalar_first)
+    return result
+
+
+def matrix_to_sixd(matrix: Any) -> FloatArray:
+    """The 6D representation of rotation matrices: their first two columns, concatenated.
+
+    Parameters
+    ----------
+    matrix : array_like, shape (..., 3, 3)
+        Rotation matrices (not checked for orthonormality).
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+        ``(R00, R10, R20, R01, R11, R21)``, dtype of ``matrix`` (float32 or float64); a
+        wrong trailing shape or a non-finite matrix raises ``ValueError``.
+
+    Examples
+    --------
+    >>> import dirinv
+    >>> dirinv.matrix_to_sixd([[1.0, 0, 0], [0, -1.0, 0], [0, 0, -1.0]]).tolist()
+    [1.0, 0.0, 0.0, 0.0, -1.0, 0.0]
+    """
+    m = _matrices(matrix)
+    return np.concatenate([m[..., :, 0], m[..., :, 1]], axis=-1)
+
+
+def quat_to_sixd(quat: Any, *, scalar_first: bool = False) -> FloatArray:
+    """The continuous 6D rotation representation (Zhou et al., CVPR 2019) of quaternions.
+
+    The first two columns of the rotation matrix, ``(R[:, 0], R[:, 1])`` concatenated:
+    ``(R00, R10, R20, R01, R11, R21)``. Unlike quaternions (q ~ -q) or Euler angles it is
+    continuous and one-to-one; :func:`sixd_to_quat` maps it (or a network's unnormalised
+    prediction of it) back by Gram-Schmidt.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+        Need not be unit (each is normalised).
+    scalar_first : bool
+        (w, x, y, z) if True, (x, y, z, w) if False.
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+        dtype of ``quat``; bad rows raise as in :func:`quat_to_matrix` (``ValueError``).
+
+    Examples
+    --------
+    >>> import dirinv
+    >>> dirinv.quat_to_sixd([1.0, 0.0, 0.0, 0.0]).tolist()   # half a turn about X
+    [1.0, 0.0, 0.0, 0.0, -1.0, 0.0]
+    """
+    return matrix_to_sixd(quat_to_matrix(quat, scalar_first=scalar_first))
+
+
+def quat_to_6d(quat: Any, *, scalar_first: bool = False) -> FloatArray:
+    """Deprecated alias of :func:`quat_to_sixd` (same arguments, same result).
+
+    .. deprecated::
+        ``quat_to_6d`` emits a ``DeprecationWarning``; call :func:`dirinv.quat_to_sixd`,
+        whose name lines up with :func:`sixd_to_quat` and :func:`sixd_to_matrix`.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+    scalar_first : bool
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+        ``quat_to_sixd(quat, scalar_first=scalar_first)``.
+
+    Examples
+    --------
+    >>> import warnings, dirinv
+    >>> with warnings.catch_warnings():
+    ...     warnings.simplefilter("ignore", DeprecationWarning)
+    ...     dirinv.quat_to_6d([0.0, 0.0, 0.0, 1.0]).tolist()
+    [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
+    """
+    warnings.warn(
+        "dirinv.quat_to_6d is deprecated; use dirinv.quat_to_sixd (same arguments).",
+        DeprecationWarning,
+        stacklevel=2,
+    )
+    return quat_to_sixd(quat, scalar_first=scalar_first)
+
+
+def sixd_to_matrix(sixd: Any) -> FloatArray:
+    """Rotation matrices from 6D vectors by Gram-Schmidt (Zhou et al., CVPR 2019).
+
+    With ``a1 = sixd[..., :3]``, ``a2 = sixd[..., 3:]``: ``b1 = a1 / |a1|``,
+    ``b2 = normalise(a2 - (b1 . a2) b1)``, ``b3 = b1 x b2``; the columns of the result are
+    ``b1, b2, b3``. Inputs need not be orthonormal (network outputs).
+
+    Parameters
+    ----------
+    sixd : array_like, shape (..., 6)
+
+    Returns
+    -------
+    ndarray, shape (..., 3, 3)
+        dtype of ``sixd`` (float32 or float64).
+
+    Raises
+    ------
+    ValueError
+        Wrong trailing dimension, non-finite rows, or rows whose two halves are zero or
+        parallel (the first is named).
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> dirinv.sixd_to_matrix([2.0, 0, 0, 1.0, 3.0, 0]).tolist()
+    [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
+    """
+    d: FloatArray = float_array(sixd, "sixd", 6)
+    _check_finite(d, "sixd")
+    a1, a2 = d[..., :3], d[..., 3:]
+    n1 = np.sqrt(np.einsum("...i,...i->...", a1, a1))
+    if (n1 == 0).any():
+        raise ValueError(f"sixd{_first_bad(n1 == 0)} has a zero first column.")
+    b1 = a1 / n1[..., None]
+    b2 = a2 - np.einsum("...i,...i->...", b1, a2)[..., None] * b1
+    n2 = np.sqrt(np.einsum("...i,...i->...", b2, b2))
+    n2ref = np.sqrt(np.einsum("...i,...i->...", a2, a2))
+    bad = ~(n2 > 64 * np.finfo(d.dtype).eps * n2ref)
+    if bad.any():
+        raise ValueError(
+            f"sixd{_first_bad(bad)}: the second column is zero or parallel to the first."
+        )
+    b2 = b2 / n2[..., None]
+    b3 = np.cross(b1, b2)
+    return np.stack([b1, b2, b3], axis=-1)
+
+
+def sixd_to_quat(sixd: Any, *, scalar_first: bool = False) -> FloatArray:
+    """Unit quaternions (``w >= 0``) from 6D vectors: :func:`sixd_to_matrix` then
+    :func:`matrix_to_quat`.
+
+    Parameters
+    ----------
+    sixd : array_like, shape (..., 6)
+        Need not be orthonormal (network outputs); Gram-Schmidt makes it so.
+    scalar_first : bool
+        (w, x, y, z) out if True, (x, y, z, w) if False.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Float32 for float32 input, float64 otherwise. Errors are those of
+        :func:`sixd_to_matrix` (a ``ValueError`` naming the first bad row).
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> q = np.array([0.1, -0.2, 0.3, 0.9]); q /= np.linalg.norm(q)
+    >>> bool(np.allclose(dirinv.sixd_to_quat(dirinv.quat_to_sixd(q)), q))
+    True
+    """
+    return matrix_to_quat(sixd_to_matrix(sixd), scalar_first=scalar_first)
