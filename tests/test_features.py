@@ -230,3 +230,8 @@ def test_deepmimic_dif_jumps_where_facing_is_singular():
     # (about the lateral axis, which stays horizontal) does not.
     assert dif.clearance < dim.clearance
     assert np.abs(dif["yaw_rate"]).max() > 3 * np.abs(dim["yaw_rate"]).max()
+
+
+def test_features_of_a_path_says_read_it_first():
+    with pytest.raises(TypeError, match="read it first with dirinv.read_motion"):
+        dirinv.features(str(dirinv.samples()[0]))

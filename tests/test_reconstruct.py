@@ -102,3 +102,11 @@ def test_deepmimic_round_trip_and_invariance(path):
         )
         for name in f.names:
             assert np.allclose(fr[name], f[name], atol=1e-8, rtol=0), name
+
+
+def test_reconstruction_repr_is_one_line():
+    m = dirinv.read_motion(dirinv.samples()[0])
+    r = repr(dirinv.reconstruct(dirinv.features(m, "z")))
+    assert r == f"Reconstruction({m.name!r}, frames={m.num_frames}, joints={m.num_joints}, " + (
+        "kind='dim', dtype=float64)"
+    )
