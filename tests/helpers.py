@@ -5,9 +5,20 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pytest
+
+import dirinv
 
 DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
 DEEPMIMIC = DATA / "deepmimic"
+BVH_DIR = DATA / "bvh"
+BVH_FILES = sorted(BVH_DIR.glob("*.bvh")) if BVH_DIR.is_dir() else []
+
+needs_bvh = pytest.mark.skipif(not BVH_FILES, reason="../shared/data/bvh is absent")
+#: Parametrises a test's ``path`` over the shared BVH files (one skipped case without them).
+bvh_files = pytest.mark.parametrize(
+    "path", BVH_FILES or [pytest.param(None, marks=needs_bvh)], ids=lambda p: getattr(p, "stem", "")
+)
 
 #: Named root axes, negative ones included.
 AXES = ["x", "y", "z", "-x", "-y", "-z"]
@@ -82,3 +93,23 @@ def deepmimic_clips():
     if not DEEPMIMIC.is_dir():
         return []
     return sorted(p for p in DEEPMIMIC.glob("humanoid3d_*.txt") if "character" not in p.name)
+
+
+def quat_close(a, b):
+    """Largest 1 - |a . b| over rows: 0 when a and b are the same rotations (q ~ -q)."""
+    a = np.asarray(a) / np.linalg.norm(a, axis=-1, keepdims=True)
+    b = np.asarray(b) / np.linalg.norm(b, axis=-1, keepdims=True)
+    return float(np.max(1.0 - np.abs(np.sum(a * b, axis=-1))))
+
+
+def read_shared_bvh():
+    """Every shared BVH file read with the defaults, by stem (for module-scoped fixtures)."""
+    return {p.stem: dirinv.read_bvh(p) for p in BVH_FILES}
+
+
+def read_shared_walk():
+    """The shared DeepMimic walk clip as a Motion; skips the test when it is absent."""
+    path = DEEPMIMIC / "humanoid3d_walk.txt"
+    if not path.is_file():
+        pytest.skip("../shared/data/deepmimic is absent")
+    return dirinv.read_deepmimic(path)

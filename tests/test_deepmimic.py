@@ -1,7 +1,11 @@
-"""DeepMimic's own heading formula on its own clips (../shared/data/deepmimic, skipped when
-absent) agrees with ``yaw_angle(root, "x", scalar_first=True)``, and the clips have the
-clearances the paper reports: the facing axis X nearly vertical on backflip, crawl and
-get-up, far from it on walk and run.
+"""DeepMimic: the reader (dirinv.io.deepmimic) and DeepMimic's own conventions on its clips.
+
+The reader follows the file (root position and (w, x, y, z) rotation, revolute joints,
+AttachTheta) and names the file and line of a bad row. DeepMimic's own heading formula on
+its own clips (../shared/data/deepmimic, skipped when absent) agrees with
+``yaw_angle(root, "x", scalar_first=True)``, and the clips have the clearances the paper
+reports: the facing axis X nearly vertical on backflip, crawl and get-up, far from it on
+walk and run.
 
 DeepMimic (cMathUtil::CalcHeading / CalcHeadingRot, Y-up, quaternions (w, x, y, z)):
 ``r' = q (+X)``, ``heading = atan2(-r'_z, r'_x)``, ``CalcHeadingRot = rotation about +Y by
@@ -12,15 +16,24 @@ DeepMimic (cMathUtil::CalcHeading / CalcHeadingRot, Y-up, quaternions (w, x, y, 
 from __future__ import annotations
 
 import json
+import re
 
 import numpy as np
 import pytest
-from helpers import DEEPMIMIC, angle_distance, deepmimic_clips, rotation_distance
+from helpers import (
+    DEEPMIMIC,
+    angle_distance,
+    deepmimic_clips,
+    quat_close,
+    read_shared_walk,
+    rotation_distance,
+)
 
 import dirinv
+from dirinv import MotionFileError, _core, read_deepmimic, read_motion
 
 CLIPS = deepmimic_clips()
-pytestmark = pytest.mark.skipif(not CLIPS, reason=f"no DeepMimic clips in {DEEPMIMIC}")
+needs_clips = pytest.mark.skipif(not CLIPS, reason=f"no DeepMimic clips in {DEEPMIMIC}")
 
 
 def _root_quats(path) -> np.ndarray:
@@ -57,6 +70,7 @@ def calc_heading_rot(q_wxyz: np.ndarray) -> np.ndarray:
     return np.stack([np.cos(half), zero, np.sin(half), zero], axis=-1)
 
 
+@needs_clips
 @pytest.mark.parametrize("path", CLIPS, ids=lambda p: p.stem)
 def test_deepmimic_heading_formula_agrees(path):
     q = _root_quats(path)
@@ -87,19 +101,123 @@ def _min_clearance_deg(name: str) -> float:
     return float(np.degrees(c.min()))
 
 
+@needs_clips
 @pytest.mark.parametrize("name", ["backflip", "crawl", "getup_faceup"])
 def test_facing_axis_is_near_singular_on_acrobatics(name):
     assert _min_clearance_deg(name) < 15.0
 
 
+@needs_clips
 @pytest.mark.parametrize("name", ["walk", "run"])
 def test_facing_axis_is_far_from_singular_on_locomotion(name):
     assert _min_clearance_deg(name) > 45.0
 
 
+@needs_clips
 def test_bundled_samples_are_the_shared_clips():
     """The clips shipped in the package are byte-identical to the shared data."""
     for p in dirinv.samples():
         shared = DEEPMIMIC / p.name
         if shared.is_file():
             assert p.read_bytes() == shared.read_bytes(), p.name
+
+
+# ================================================================== the reader
+
+
+@pytest.fixture(scope="module")
+def walk():
+    return read_shared_walk()
+
+
+def test_deepmimic_walk_standing_heights(walk):
+    m = walk
+    assert m.num_frames == 39 and m.num_joints == 15
+    assert m.facing == (1.0, 0.0, 0.0) and m.lateral == (0.0, 0.0, 1.0) and m.up == "y"
+    assert m.frame_time == pytest.approx(0.033332)
+    pos = m.global_positions()
+    idx = {n: j for j, n in enumerate(m.joint_names)}
+    y = pos[..., 1]
+    root = y[:, idx["root"]]
+    assert np.all((root > 0.7) & (root < 1.0))
+    assert np.all(y[:, idx["neck"]] > root + 0.3)
+    assert np.all(y[:, idx["chest"]] > root)
+    for foot in ("left_ankle", "right_ankle"):
+        assert np.all(y[:, idx[foot]] < root - 0.5)
+        assert -0.02 < y[:, idx[foot]].min() < 0.12  # the feet touch the ground (~0 m)
+    # Limb lengths are rigid.
+    d = np.linalg.norm(pos[:, idx["right_knee"]] - pos[:, idx["right_hip"]], axis=-1)
+    np.testing.assert_allclose(d, 0.421546, atol=1e-9)
+    # The right hip is on the character's right (+Z of the root frame).
+    from scipy.spatial.transform import Rotation
+
+    local = Rotation.from_quat(m.root_quat).inv().apply(pos[:, idx["right_hip"]] - pos[:, 0])
+    assert np.all(local[:, 2] > 0.05)
+
+
+def test_deepmimic_values_follow_the_file(walk):
+    rows = np.array(json.loads((DEEPMIMIC / "humanoid3d_walk.txt").read_text())["Frames"])
+    np.testing.assert_array_equal(walk.root_pos, rows[:, 1:4])
+    wxyz = rows[:, 4:8]
+    assert quat_close(walk.root_quat, np.concatenate([wxyz[:, 1:], wxyz[:, :1]], axis=1)) < 1e-15
+    knee = walk.joint_names.index("right_knee")
+    np.testing.assert_allclose(walk.local_quat[:, knee, 2], np.sin(rows[:, 20] / 2), atol=1e-15)
+    np.testing.assert_array_equal(
+        walk.local_quat[:, walk.joint_names.index("right_wrist")], np.tile([0.0, 0, 0, 1], (39, 1))
+    )
+
+
+def test_every_deepmimic_clip_reads():
+    if not CLIPS:
+        pytest.skip("../shared/data/deepmimic is absent")
+    for p in CLIPS:
+        raw = p.read_bytes()
+        # The Rust fast path reads exactly the numbers Python's json module reads.
+        fast = _core.deepmimic_frames(raw)
+        assert np.array_equal(fast, np.array(json.loads(raw)["Frames"], dtype=np.float64))
+        m = read_motion(p)
+        assert m.num_joints == 15 and m.num_frames > 10
+        np.testing.assert_allclose(np.linalg.norm(m.local_quat, axis=-1), 1.0, atol=1e-12)
+
+
+def test_deepmimic_attach_theta(tmp_path):
+    char = json.loads(dirinv.sample_path("character").read_text())
+    for j in char["Skeleton"]["Joints"]:
+        if j["Name"] == "right_knee":
+            j["AttachThetaZ"] = np.pi / 2
+    cpath = tmp_path / "char.txt"
+    cpath.write_text(json.dumps(char))
+    frame = [0.03, 0, 1, 0, 1, 0, 0, 0] + [1, 0, 0, 0] * 3 + [0] + [1, 0, 0, 0] * 2 + [0]
+    frame += [1, 0, 0, 0] + [0] + [1, 0, 0, 0] * 2 + [0]
+    mpath = tmp_path / "pose.txt"
+    mpath.write_text(json.dumps({"Loop": "none", "Frames": [frame]}))
+    m = read_deepmimic(mpath, character=cpath)
+    pos = m.global_positions()[0]
+    knee, ankle = m.joint_names.index("right_knee"), m.joint_names.index("right_ankle")
+    # Rz(pi/2) turns the shin (0, -0.40987, 0) to +X.
+    np.testing.assert_allclose(pos[ankle] - pos[knee], [0.40987, 0, 0], atol=1e-12)
+
+
+def test_deepmimic_errors_name_file_and_line(tmp_path):
+    text = dirinv.sample_path("walk").read_text()
+    lines = text.split("\n")
+    k = next(i for i, ln in enumerate(lines) if ln.lstrip().startswith("[") and "," in ln) + 3
+    row = lines[k].rstrip()
+    trail = "," if row.endswith(",") else ""
+    nums = row.strip().rstrip(",").strip("[]").split(",")
+    lines[k] = "[" + ",".join(nums[1:]) + "]" + trail  # frame 3 loses a number
+    p = tmp_path / "walk.txt"
+    p.write_text("\n".join(lines))
+    with pytest.raises(
+        MotionFileError,
+        match=rf"^{re.escape(str(p))}:{k + 1}: frame 3: expected 44 numbers .* got 43$",
+    ):
+        read_deepmimic(p)
+    p.write_text(text.replace("]", "", 1))
+    with pytest.raises(MotionFileError, match=rf"^{re.escape(str(p))}:\d+: not valid JSON"):
+        read_deepmimic(p)
+    p.write_text(text.replace("1.0000000000", "0.0000000000"))  # zero-norm neck quaternion
+    with pytest.raises(MotionFileError, match=r"zero norm"):
+        read_deepmimic(p)
+    with pytest.raises(MotionFileError, match="character file, not a motion"):
+        read_deepmimic(dirinv.sample_path("character"))

@@ -14,17 +14,15 @@ from __future__ import annotations
 import zipfile
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, List, Optional, Tuple, Union
+from typing import Any, Callable, List, Optional, Tuple
 
-from ..motion import Motion
+from ..motion import Motion, PathLike
 from .bvh import read_bvh
 from .deepmimic import read_deepmimic
 from .errors import MotionFileError
 from .rig import resolve_facing
 
 __all__ = ["FORMATS", "Format", "Options", "read_motion"]
-
-PathLike = Union[str, Path]
 
 #: Bytes of the file's start given to ``Format.sniff``.
 HEAD_BYTES = 4096

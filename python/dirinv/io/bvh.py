@@ -9,19 +9,17 @@ caller passes ``facing=``/``lateral=``.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, List, Optional, Union
+from typing import Any, List, Optional
 
 import numpy as np
 
 from .. import _core
 from .._conventions import parse_up
-from ..motion import Motion
+from ..motion import Motion, PathLike
 from .errors import MotionFileError
 from .rig import resolve_facing
 
 __all__ = ["read_bvh"]
-
-PathLike = Union[str, Path]
 
 
 def read_bvh(

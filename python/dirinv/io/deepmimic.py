@@ -12,7 +12,7 @@ import json
 import math
 from functools import lru_cache
 from pathlib import Path
-from typing import List, NamedTuple, Optional, Union
+from typing import List, NamedTuple, Optional
 
 import numpy as np
 
@@ -20,12 +20,10 @@ from .. import _core
 from .._conventions import to_xyzw
 from .._quat import multiply
 from .._samples import sample_path
-from ..motion import Motion
+from ..motion import Motion, PathLike
 from .errors import MotionFileError
 
 __all__ = ["read_deepmimic"]
-
-PathLike = Union[str, Path]
 
 #: Numbers per joint in a frame row, by joint type ("none": the root's position and rotation).
 _DOFS = {"none": 7, "spherical": 4, "revolute": 1, "fixed": 0}
