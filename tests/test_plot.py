@@ -293,17 +293,12 @@ def test_bad_options(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
-def test_auto_without_motion_direction(monkeypatch):
-    monkeypatch.delattr(dirinv, "motion_direction", raising=False)
-    with pytest.raises(ValueError, match="needs dirinv.motion_direction"):
-        dplot.plot_feature_dif_dim(_flip(10), None, "auto")
-
-
-class _FakeResult:
-    def __init__(self, d):
-        self.direction = np.asarray(d, dtype=np.float64)
-        self.clearance = 1.0
-        self.worst_frame = 0
+def _result(d, method="exact"):
+    """A search result, as dirinv.motion_direction returns it."""
+    return dirinv.MotionDirection(
+        direction=np.asarray(d, dtype=np.float64), clearance=1.0, worst_frame=0, method=method,
+        rule=method, frames=1,
+    )  # fmt: skip
 
 
 def test_uses_motion_direction_when_present(monkeypatch, tmp_path):
@@ -311,9 +306,10 @@ def test_uses_motion_direction_when_present(monkeypatch, tmp_path):
 
     def fake(quat, method="exact", **kw):
         calls.append(method)
-        return _FakeResult([0.0, 0.0, 1.0])
+        return _result([0.0, 0.0, 1.0], method)
 
-    monkeypatch.setattr(dirinv, "motion_direction", fake, raising=False)
+    # The one resolver (dirinv._direction) runs every search of the plots.
+    monkeypatch.setattr(dirinv._direction, "motion_direction", fake)
     q = _flip(30)
     fig = dplot.plot_clearance(q)  # defaults: facing, lateral, optimum
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
@@ -323,7 +319,7 @@ def test_uses_motion_direction_when_present(monkeypatch, tmp_path):
     assert calls[-1] == "auto"
     assert "r = +z" in fig.axes[0].get_lines()[1].get_label()
     # A result object is accepted as a direction, too.
-    dplot.plot_sphere(q, {"best": _FakeResult([0.0, 0.0, 2.0])}, field=False)
+    dplot.plot_sphere(q, {"best": _result([0.0, 0.0, 1.0])}, field=False)
     paths = dplot.plot_report(q, tmp_path, name="a b/c")
     assert sorted(p.name for p in paths.values()) == [
         "a_b_c_clearance.png", "a_b_c_features.png", "a_b_c_sphere.png",
@@ -333,13 +329,17 @@ def test_uses_motion_direction_when_present(monkeypatch, tmp_path):
 def test_docstring_examples_run():
     import doctest
 
-    res = doctest.testmod(dplot, optionflags=doctest.ELLIPSIS)
-    assert res.attempted >= 4 and res.failed == 0
+    attempted = 0
+    for mod in (dplot, dplot.sphere, dplot.features, dplot.clearance, dplot.report):
+        res = doctest.testmod(mod, optionflags=doctest.ELLIPSIS)
+        assert res.failed == 0, mod.__name__
+        attempted += res.attempted
+    assert attempted >= 8
 
 
 def test_direction_forms():
     q = _flip(20)
-    forms = [(0.0, 0.0, 1.0), [0, 0, 1], np.array([0.0, 0.0, 3.0]), "z", _FakeResult([0, 0, 1])]
+    forms = [(0.0, 0.0, 1.0), [0, 0, 1], np.array([0.0, 0.0, 3.0]), "z", _result([0, 0, 1])]
     for d in forms:
         fig = dplot.plot_clearance(q, d)
         lines = [ln for ln in fig.axes[0].get_lines() if len(ln.get_xdata()) == 20]
@@ -351,14 +351,19 @@ def test_direction_forms():
         dplot.plot_clearance(q, ["x", "x"])
 
 
-def test_motion_facing_z_and_z_up(tmp_path):
-    # A two-joint rig facing +Z in a Z-up world, pitching forward about its lateral +X axis.
+def _pitch_motion() -> dirinv.Motion:
+    """A two-joint rig facing +Y in a Z-up world, pitching forward about its lateral +X axis."""
     t = np.linspace(0, np.pi / 2, 30)
     q = np.stack([np.sin(t / 2), 0 * t, 0 * t, np.cos(t / 2)], axis=1)
     local = np.stack([q, np.tile([0.0, 0, 0, 1], (30, 1))], axis=1)
     m = dirinv.Motion(["hips", "Head"], [-1, 0], [[0, 0, 0], [0, 0, 0.5]], 1 / 60, "z",
                       np.zeros((30, 3)), local, facing=(0, 1, 0), lateral=(1, 0, 0),
                       name="pitch")  # fmt: skip
+    return m
+
+
+def test_motion_facing_z_and_z_up(tmp_path):
+    m = _pitch_motion()
     fig = dplot.plot_clearance(m)
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert labels[1].startswith("facing Y = +y: min 0.0°")
@@ -370,3 +375,60 @@ def test_motion_facing_z_and_z_up(tmp_path):
     for p in paths.values():
         _assert_image(p)
     assert paths["sphere"].name == "pitch_sphere.png"
+
+
+def test_up_defaults_and_contradiction():
+    m = _pitch_motion()  # Z-up
+    fig = dplot.plot_clearance(m, "x", up="z")  # agreeing with the Motion is fine
+    assert fig.axes[0].get_lines()
+    for fn in (dplot.plot_sphere, dplot.plot_clearance):
+        with pytest.raises(ValueError, match="contradicts the Motion"):
+            fn(m, "x", up="y")
+    with pytest.raises(ValueError, match="contradicts the Motion"):
+        dplot.plot_feature_dif_dim(m, None, "x", up="y")
+    with pytest.raises(ValueError, match="contradicts the Motion"):
+        dplot.plot_report(m, "/nonexistent/never-written", up="y")
+    # Bare quaternions: up=None is "y" (the flip about z passes +x through the vertical).
+    q = _flip(20)
+    a = dplot.plot_clearance(q, "x").axes[0].get_lines()[1].get_ydata()
+    b = dplot.plot_clearance(q, "x", up="y").axes[0].get_lines()[1].get_ydata()
+    np.testing.assert_array_equal(a, b)
+    assert a.min() < 10.0
+    c = dplot.plot_clearance(q, "x", up="z").axes[0].get_lines()[1].get_ydata()
+    np.testing.assert_allclose(c, 90.0)
+
+
+def test_facing_lateral_of_bare_quaternions_are_x_and_z():
+    q = _flip(20)
+    f = [ln.get_ydata() for ln in dplot.plot_clearance(q, ["facing", "x"]).axes[0].get_lines()]
+    np.testing.assert_array_equal(f[1], f[3])
+    f = [ln.get_ydata() for ln in dplot.plot_clearance(q, ["lateral", "z"]).axes[0].get_lines()]
+    np.testing.assert_array_equal(f[1], f[3])
+
+
+def test_sphere_trajectory_is_up_in_root():
+    q = _deepmimic_root("backflip")
+    clip = dplot._inputs.Clip(q, None, True)
+    np.testing.assert_allclose(
+        clip.vertical_in_root(), dirinv.up_in_root(q, scalar_first=True), atol=1e-12
+    )
+
+
+def test_patch_targets_reach_the_modules(tmp_path):
+    from unittest import mock
+
+    made = []
+
+    def fake_sphere(*args, **kw):
+        made.append(kw["path"])
+        return mock.Mock()
+
+    with mock.patch("dirinv.plot.report.plot_sphere", fake_sphere):
+        paths = dplot.plot_report(_flip(10), tmp_path, directions="z", dim_direction="z")
+    assert made == [paths["sphere"]] and not paths["sphere"].exists()
+    assert paths["clearance"].is_file() and paths["features"].is_file()
+    # The heading field is drawn on the search's own lattice.
+    with mock.patch("dirinv.plot._grid.fibonacci_sphere", wraps=dirinv.fibonacci_sphere) as fib:
+        dplot.plot_sphere(_flip(10), "z")
+    fib.assert_called_once()
+    assert dirinv.plot.sphere.plot_sphere is dirinv.plot.plot_sphere

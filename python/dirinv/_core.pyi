@@ -48,7 +48,7 @@ _Vec3 = Union[Tuple[float, float, float], "list[float]"]
 class RowError(ValueError):
     """A row of an input batch is unusable. args: (message, argument, flat row, problem)."""
 
-    args: Tuple[str, str, int, str]  # type: ignore[assignment]
+    args: Tuple[str, str, int, str]  # type: ignore[assignment, unused-ignore]  # needed by older mypy only
 
 def set_num_threads(n: int) -> None:
     """Sets the number of worker threads dirinv uses; 0 restores the default."""
@@ -133,7 +133,7 @@ def canonicalize_with_vectors(
 class BvhParseError(ValueError):
     """The content of a BVH file is malformed. args: (message, line); line 0: no particular line."""
 
-    args: Tuple[str, int]  # type: ignore[assignment]
+    args: Tuple[str, int]  # type: ignore[assignment, unused-ignore]  # needed by older mypy only
 
 def parse_bvh(data: bytes) -> Dict[str, Any]:
     """Parses the bytes of a BVH file (GIL released, frames in parallel).
