@@ -10,6 +10,7 @@ Conventions (keyword arguments of every function): ``up="y"`` or ``"z"``;
 ``scalar_first=False`` for (x, y, z, w) quaternions, ``True`` for (w, x, y, z).
 """
 
+import importlib
 from typing import Any
 
 from . import _core
@@ -53,8 +54,6 @@ __version__ = _core.__version__
 def __getattr__(name: str) -> Any:
     # ``dirinv.plot`` on first use, so that importing dirinv never imports matplotlib.
     if name == "plot":
-        import importlib
-
         return importlib.import_module(".plot", __name__)
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 

@@ -7,6 +7,8 @@ import tempfile
 from pathlib import Path
 from typing import Any, BinaryIO, Callable, Union
 
+import numpy as np
+
 
 def _umask_mode() -> int:
     """0o666 less the process umask: the mode a plain ``open(path, "w")`` would give."""
@@ -38,8 +40,6 @@ def _atomic_write(path: Path, write: Callable[[BinaryIO], None]) -> Path:
 
 def atomic_savez(path: Union[str, Path], **arrays: Any) -> Path:
     """``np.savez_compressed`` into a temporary file in the same folder, then ``os.replace``."""
-    import numpy as np
-
     path = Path(path)
     if path.suffix != ".npz":
         path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
@@ -57,8 +57,6 @@ def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
 def open_npz(path: Any, what: str) -> Any:
     """``np.load(path)`` of an ``.npz`` archive, or a ValueError naming the file and ``what``
     it should have been (NumPy's own message for a text file talks about pickles)."""
-    import numpy as np
-
     try:
         z = np.load(path, allow_pickle=False)
     except (OSError, ValueError, EOFError) as e:

@@ -32,7 +32,7 @@ from typing import Any, Dict, Iterable, List, Optional, Sequence
 
 import numpy as np
 
-from . import __version__
+from ._core import __version__
 from ._direction import SEARCHES, parse_direction_spec
 from ._features import features
 from ._samples import samples

@@ -19,6 +19,7 @@ import numpy as np
 
 from ._batch import floats
 from ._conventions import Vector3, float_array, parse_direction, parse_flag, parse_up
+from ._files import atomic_savez, open_npz
 from ._quat import multiply, rotate
 
 PathLike = Union[str, "Path"]
@@ -274,15 +275,11 @@ class Motion:
 
     def save(self, path: PathLike) -> Path:
         """Write to ``path`` (``.npz``) atomically: a temporary file renamed into place."""
-        from ._files import atomic_savez
-
         return atomic_savez(path, **self.to_dict())
 
     @classmethod
     def load(cls, path: PathLike) -> Motion:
         """Read a Motion written by :meth:`save`."""
-        from ._files import open_npz
-
         with open_npz(path, "Motion") as z:
             if "format" not in z or str(z["format"]) != _FORMAT:
                 raise ValueError(f"{path}: not a dirinv Motion file (no format {_FORMAT!r}).")
