@@ -40,7 +40,6 @@ pub trait Real:
     fn abs(self) -> Self;
     #[must_use]
     fn atan2(self, other: Self) -> Self;
-    fn is_finite(self) -> bool;
     /// `true` if no value of `xs` is NaN or infinite. Checks the exponent bits (all ones
     /// means NaN or infinity): `(bits & EXP) + EXP_LSB` carries into the sign bit exactly
     /// then, and an OR over the slice collects it: a few integer operations per SIMD
@@ -82,10 +81,6 @@ macro_rules! impl_real {
             #[inline(always)]
             fn atan2(self, other: Self) -> Self {
                 <$t>::atan2(self, other)
-            }
-            #[inline(always)]
-            fn is_finite(self) -> bool {
-                <$t>::is_finite(self)
             }
             #[inline(always)]
             fn none_special(xs: &[Self]) -> bool {

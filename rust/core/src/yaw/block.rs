@@ -1,0 +1,373 @@
+//! The fused block kernel of `canonicalize`, `to_invariant` and
+//! `canonicalize_with_vectors`: yaws of a block of frames first (vectorised across frames),
+//! then the block's vectors, with a run-time AVX2 dispatch and, for huge f64 outputs,
+//! streaming stores.
+
+use super::conventions::{Conventions, DirT, Direction, Up};
+use super::rows::{first_bad_frame, frame_error, load, read_parts, store, write_parts};
+use super::scalar::{yaw_cs, yaw_quat_of, yaw_rotate, BLOCK};
+use super::stream::{stream_copy, stream_fence, STREAM_BYTES};
+use crate::error::Result;
+use crate::par::{for_row_chunks, for_row_chunks2};
+use crate::real::Real;
+
+/// Vectors per group of the row rotation (24 values: whole SIMD registers for f32 and f64).
+const GROUP: usize = 8;
+
+/// Rotates the vectors of one frame row `v` (x, y, z, x, y, z, ...) about +up by the angle
+/// with cosine `c` and sine `s` into `o`. Every value is written in the one shape
+/// `m * v[j] + n * v[partner(j)]` (partner: the other horizontal component, or itself), so
+/// the compiler packs a group of [`GROUP`] vectors into SIMD lanes; the values are exactly
+/// those of [`yaw_rotate`] (`1 * z + 0 * z == z`, `a + (-b) == a - b`, `+` commutes).
+#[inline(always)]
+fn yaw_rotate_row<T: Real, const Z: bool>(c: T, s: T, v: &[T], o: &mut [T]) {
+    let (one, zero, ns) = (T::ONE, T::ZERO, -s);
+    let mut vg = v.chunks_exact(3 * GROUP);
+    let mut og = o.chunks_exact_mut(3 * GROUP);
+    for (vb, ob) in (&mut vg).zip(&mut og) {
+        let (Ok(vb), Ok(ob)) = (
+            <&[T; 3 * GROUP]>::try_from(vb),
+            <&mut [T; 3 * GROUP]>::try_from(ob),
+        ) else {
+            continue; // unreachable: chunks_exact yields whole groups
+        };
+        for t in 0..GROUP {
+            let (x, y, z) = (vb[3 * t], vb[3 * t + 1], vb[3 * t + 2]);
+            if Z {
+                ob[3 * t] = c * x + ns * y;
+                ob[3 * t + 1] = c * y + s * x;
+                ob[3 * t + 2] = one * z + zero * z;
+            } else {
+                ob[3 * t] = c * x + s * z;
+                ob[3 * t + 1] = one * y + zero * y;
+                ob[3 * t + 2] = c * z + ns * x;
+            }
+        }
+    }
+    let up = if Z { Up::Z } else { Up::Y };
+    for (v, o) in vg
+        .remainder()
+        .chunks_exact(3)
+        .zip(og.into_remainder().chunks_exact_mut(3))
+    {
+        yaw_rotate(c, s, v, o, up);
+    }
+}
+
+/// Structure-of-arrays scratch of one block of frames: the quaternions (normalised, then
+/// overwritten by the canonical ones), the yaw as (cos, sin) and the squared norms.
+struct Block<T> {
+    x: [T; BLOCK],
+    y: [T; BLOCK],
+    z: [T; BLOCK],
+    w: [T; BLOCK],
+    c: [T; BLOCK],
+    s: [T; BLOCK],
+    n2: [T; BLOCK],
+}
+
+impl<T: Real> Block<T> {
+    fn new() -> Self {
+        Block {
+            x: [T::ZERO; BLOCK],
+            y: [T::ZERO; BLOCK],
+            z: [T::ZERO; BLOCK],
+            w: [T::ZERO; BLOCK],
+            c: [T::ONE; BLOCK],
+            s: [T::ZERO; BLOCK],
+            n2: [T::ONE; BLOCK],
+        }
+    }
+}
+
+/// Yaw and canonical quaternion of the `qrows.len() / 4` frames of one block, one frame per
+/// lane of a branch-free loop (so it vectorises across frames). Same arithmetic as
+/// [`load`], [`yaw_cs`] (glam's `mul_vec3`), [`half_angle`] and `g_y * q`. Returns `false`
+/// if some quaternion has zero norm or is not finite (the results are then garbage).
+#[inline(always)]
+fn yaw_block<T: Real, const Z: bool, const SF: bool>(
+    qrows: &[T],
+    d: &DirT<T>,
+    b: &mut Block<T>,
+) -> bool {
+    let n = qrows.len() / 4;
+    for (i, r) in qrows.chunks_exact(4).enumerate().take(BLOCK) {
+        let [x, y, z, w] = read_parts(r, SF);
+        b.x[i] = x;
+        b.y[i] = y;
+        b.z[i] = z;
+        b.w[i] = w;
+    }
+    let (zero, one, half) = (T::ZERO, T::ONE, T::HALF);
+    let two = one + one;
+    let [rx, ry, rz] = d.r;
+    let (ax, ay) = (d.ax, d.ay);
+    for i in 0..n.min(BLOCK) {
+        let (x, y, z, w) = (b.x[i], b.y[i], b.z[i], b.w[i]);
+        let n2 = x * x + y * y + z * z + w * w;
+        b.n2[i] = n2;
+        let inv = one / n2.sqrt();
+        let (x, y, z, w) = (x * inv, y * inv, z * inv, w * inv);
+        // r' = g(r), in the order of glam's mul_vec3.
+        let k0 = w * w - (x * x + y * y + z * z);
+        let dot2 = (rx * x + ry * y + rz * z) * two;
+        let w2 = w * two;
+        let px = (rx * k0 + x * dot2) + (y * rz - ry * z) * w2;
+        let py = (ry * k0 + y * dot2) + (z * rx - rz * x) * w2;
+        let pz = (rz * k0 + z * dot2) + (x * ry - rx * y) * w2;
+        let (hx, hy) = if Z { (px, py) } else { (px, -pz) };
+        let nb2 = hx * hx + hy * hy;
+        let inv_b = one / nb2.sqrt();
+        let (cb, sb) = (hx * inv_b, hy * inv_b);
+        let sing = nb2 == zero;
+        let (c, s) = (ax * cb + ay * sb, ay * cb - ax * sb);
+        let (c, s) = if sing { (one, zero) } else { (c, s) };
+        // half_angle, branch-free.
+        let pos = c >= zero;
+        let m = (half * (if pos { one + c } else { one - c })).sqrt();
+        let m = if !pos && s < zero { -m } else { m };
+        let o = s / (two * m);
+        let (wh, sh) = if pos { (m, o) } else { (o, m) };
+        // g_0 = g_y * q with g_y = (0, sh, 0, wh) (Y-up) or (0, 0, sh, wh) (Z-up).
+        let (gx, gy, gz, gw) = if Z {
+            (
+                wh * x - sh * y,
+                wh * y + sh * x,
+                wh * z + sh * w,
+                wh * w - sh * z,
+            )
+        } else {
+            (
+                wh * x + sh * z,
+                wh * y + sh * w,
+                wh * z - sh * x,
+                wh * w - sh * y,
+            )
+        };
+        b.x[i] = gx;
+        b.y[i] = gy;
+        b.z[i] = gz;
+        b.w[i] = gw;
+        b.c[i] = c;
+        b.s[i] = s;
+    }
+    // Within the range where the plain squared norm is accurate (as in `load`); this also
+    // rejects zero, NaN and infinity. Rows outside it take `slow_block`.
+    let (lo, hi) = (T::from_f64(1e-30), T::from_f64(1e30));
+    b.n2[..n.min(BLOCK)].iter().all(|&n2| n2 >= lo && n2 <= hi)
+}
+
+/// One block of frames through the scalar path (`load`, `yaw_cs`, `yaw_rotate`): for blocks
+/// holding quaternions too small or too large for the block kernel's squared norm. The
+/// caller has checked every row is usable.
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn slow_block<T: Real>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    z_up: bool,
+    sf: bool,
+    first: usize,
+    n: usize,
+    mut oq: Option<&mut [T]>,
+    ov: &mut [T],
+) {
+    let up = if z_up { Up::Z } else { Up::Y };
+    let stride = 3 * k;
+    for i in 0..n {
+        let r = first + i;
+        let Ok(q) = load::<T>(&quat[4 * r..4 * r + 4], sf) else {
+            continue;
+        };
+        let (c, s, _, _) = yaw_cs(q, d, up);
+        if let Some(o) = oq.as_deref_mut() {
+            store::<T>(yaw_quat_of(c, s, up) * q, &mut o[4 * i..4 * i + 4], sf);
+        }
+        let vrow = &vecs[stride * r..stride * (r + 1)];
+        let orow = &mut ov[stride * i..stride * (i + 1)];
+        for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
+            yaw_rotate(c, s, v, o, up);
+        }
+    }
+}
+
+/// The fused yaw kernel on one chunk of frames `r0..r0 + rows`: for each block of frames,
+/// the yaws (and, with `oq`, the canonical quaternions) first, then the `k` vectors of each
+/// frame rotated by them into `ov`. `Z` and `SF` fix the conventions at compile time.
+/// Returns the first unusable frame.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    r0: usize,
+    rows: usize,
+    mut oq: Option<&mut [T]>,
+    ov: &mut [T],
+    stream: bool,
+) -> Option<usize> {
+    let stride = 3 * k;
+    let mut b = Block::<T>::new();
+    // With `stream`, each block's vectors are rotated into this L1-sized scratch and then
+    // copied out with non-temporal stores (no read-for-ownership of the output lines).
+    let mut scratch = if stream {
+        vec![T::ZERO; BLOCK * stride]
+    } else {
+        Vec::new()
+    };
+    for b0 in (0..rows).step_by(BLOCK) {
+        let n = BLOCK.min(rows - b0);
+        let (first, last) = (r0 + b0, r0 + b0 + n);
+        let vblk = &vecs[stride * first..stride * last];
+        if !T::none_special(vblk) {
+            return Some(first_bad_frame(quat, vecs, stride, first, n, SF).unwrap_or(first));
+        }
+        if !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
+            if let Some(bad) = first_bad_frame(quat, vecs, stride, first, n, SF) {
+                return Some(bad);
+            }
+            // Every row is usable but some squared norm under- or overflows: redo this
+            // block frame by frame through `load`'s careful normalisation.
+            let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
+            let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
+            slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk);
+            continue;
+        }
+        if let Some(oq) = oq.as_deref_mut() {
+            let orows = &mut oq[4 * b0..4 * (b0 + n)];
+            for (i, o) in orows.chunks_exact_mut(4).enumerate().take(BLOCK) {
+                write_parts(o, [b.x[i], b.y[i], b.z[i], b.w[i]], SF);
+            }
+        }
+        if k == 0 {
+            continue;
+        }
+        let oblk = &mut ov[stride * b0..stride * (b0 + n)];
+        let target = if stream {
+            &mut scratch[..stride * n]
+        } else {
+            &mut *oblk
+        };
+        for ((vrow, orow), (&c, &s)) in vblk
+            .chunks_exact(stride)
+            .zip(target.chunks_exact_mut(stride))
+            .zip(b.c.iter().zip(b.s.iter()))
+        {
+            yaw_rotate_row::<T, Z>(c, s, vrow, orow);
+        }
+        if stream {
+            stream_copy(&scratch[..stride * n], oblk);
+        }
+    }
+    None
+}
+
+/// Runs [`yaw_frames_chunk`] over all frames in parallel, conventions fixed at compile time.
+fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+) -> Option<usize> {
+    let stride = 3 * k;
+    let work = 8 + 2 * stride;
+    let wide = wide_simd();
+    // Streaming pays for f64, where the kernel is memory-bound (about 10% faster at 1e6
+    // frames here); the extra pass through the scratch costs f32, which is nearer its
+    // compute limit, about as much as it saves (benches/bench.py, rust/core/benches).
+    let stream = cfg!(target_arch = "x86_64")
+        && core::mem::size_of::<T>() == 8
+        && core::mem::size_of_val(ov) >= STREAM_BYTES;
+    let chunk = |r0: usize, rows: usize, oq: Option<&mut [T]>, ov: &mut [T]| {
+        #[cfg(target_arch = "x86_64")]
+        let bad = if wide {
+            // SAFETY: `wide_simd` checked at run time that this CPU has AVX2.
+            unsafe { yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream) }
+        } else {
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream)
+        };
+        #[cfg(not(target_arch = "x86_64"))]
+        let bad = yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream);
+        if stream {
+            stream_fence();
+        }
+        bad
+    };
+    match oq {
+        Some(oq) if k == 0 => for_row_chunks(oq, 4, work, |r0, a| {
+            chunk(r0, a.len() / 4, Some(a), &mut [])
+        }),
+        Some(oq) => for_row_chunks2(oq, 4, ov, stride, work, |r0, a, b| {
+            chunk(r0, a.len() / 4, Some(a), b)
+        }),
+        None => for_row_chunks(ov, stride, work, |r0, b| {
+            chunk(r0, b.len() / stride, None, b)
+        }),
+    }
+}
+
+/// Whether the wider SIMD path can run on this CPU (AVX2, detected at run time: the wheels
+/// are built for the x86-64 baseline, SSE2). Both paths do the same IEEE operations in the
+/// same order (no FMA contraction), so their results are bitwise identical.
+#[inline]
+fn wide_simd() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::arch::is_x86_feature_detected!("avx2")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// [`yaw_frames_chunk`] compiled for AVX2 (8 f32 / 4 f64 lanes).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+unsafe fn yaw_frames_chunk_avx2<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    r0: usize,
+    rows: usize,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+    stream: bool,
+) -> Option<usize> {
+    yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream)
+}
+
+/// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).
+pub(super) fn yaw_frames<T: Real>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    dir: &Direction,
+    conv: Conventions,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+) -> Result<()> {
+    let d = dir.cast::<T>();
+    let bad = match (conv.up, conv.scalar_first) {
+        (Up::Y, false) => yaw_frames_par::<T, false, false>(quat, vecs, k, &d, oq, ov),
+        (Up::Y, true) => yaw_frames_par::<T, false, true>(quat, vecs, k, &d, oq, ov),
+        (Up::Z, false) => yaw_frames_par::<T, true, false>(quat, vecs, k, &d, oq, ov),
+        (Up::Z, true) => yaw_frames_par::<T, true, true>(quat, vecs, k, &d, oq, ov),
+    };
+    match bad {
+        None => Ok(()),
+        Some(frame) => Err(frame_error(quat, vecs, k, frame, conv.scalar_first)),
+    }
+}

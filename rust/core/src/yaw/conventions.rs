@@ -1,0 +1,110 @@
+//! The conventions of every call: the world vertical ([`Up`]), the quaternion layout
+//! ([`Conventions`]) and the motion direction ([`Direction`]).
+
+use crate::error::{Error, Result};
+use crate::real::Real;
+
+/// The world's vertical axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Up {
+    /// +Y is up (the paper, DeepMimic, BVH).
+    Y,
+    /// +Z is up (IsaacGym, MimicKit, MuJoCo).
+    Z,
+}
+
+impl Up {
+    /// Index of the vertical component of a vector.
+    #[inline]
+    #[must_use]
+    pub fn index(self) -> usize {
+        match self {
+            Up::Y => 1,
+            Up::Z => 2,
+        }
+    }
+
+    /// Heading-plane coordinates `(h_x, h_y)` of `v`: `heading(v) = atan2(h_y, h_x)`.
+    #[inline(always)]
+    #[must_use]
+    pub fn heading_coords<T: Real>(self, v: [T; 3]) -> (T, T) {
+        match self {
+            Up::Y => (v[0], -v[2]),
+            Up::Z => (v[0], v[1]),
+        }
+    }
+}
+
+/// Conventions every call carries: the world vertical and the quaternion layout.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Conventions {
+    /// The world vertical.
+    pub up: Up,
+    /// `true`: rows are (w, x, y, z) (DeepMimic); `false`: (x, y, z, w) (scipy, glam).
+    pub scalar_first: bool,
+}
+
+/// A unit direction `r` in the root frame, with its own heading precomputed.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Direction {
+    r: [f64; 3],
+    head: [f64; 2],
+}
+
+impl Direction {
+    /// Normalises `r`; `heading(r)` is taken about `up` (0 when `r` is vertical).
+    ///
+    /// # Errors
+    /// [`Error::BadDirection`] if `r` is zero or not finite.
+    pub fn new(r: [f64; 3], up: Up) -> Result<Self> {
+        let n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
+        if !n2.is_finite() {
+            return Err(Error::BadDirection(format!(
+                "`direction` must be finite, got {r:?}"
+            )));
+        }
+        if n2 == 0.0 {
+            return Err(Error::BadDirection(
+                "`direction` must be a non-zero 3-vector, got [0, 0, 0]".into(),
+            ));
+        }
+        let inv = 1.0 / n2.sqrt();
+        let r = [r[0] * inv, r[1] * inv, r[2] * inv];
+        let (hx, hy) = up.heading_coords(r);
+        let h2 = hx * hx + hy * hy;
+        let head = if h2 == 0.0 {
+            [1.0, 0.0]
+        } else {
+            let i = 1.0 / h2.sqrt();
+            [hx * i, hy * i]
+        };
+        Ok(Direction { r, head })
+    }
+
+    /// The unit vector `r`.
+    #[inline]
+    #[must_use]
+    pub fn vector(&self) -> [f64; 3] {
+        self.r
+    }
+
+    #[inline(always)]
+    pub(super) fn cast<T: Real>(&self) -> DirT<T> {
+        DirT {
+            r: [
+                T::from_f64(self.r[0]),
+                T::from_f64(self.r[1]),
+                T::from_f64(self.r[2]),
+            ],
+            ax: T::from_f64(self.head[0]),
+            ay: T::from_f64(self.head[1]),
+        }
+    }
+}
+
+#[derive(Clone, Copy)]
+pub(super) struct DirT<T> {
+    pub(super) r: [T; 3],
+    pub(super) ax: T,
+    pub(super) ay: T,
+}

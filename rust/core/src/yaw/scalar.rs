@@ -1,0 +1,158 @@
+//! The row-at-a-time kernels: yaw of one quaternion, half angle, yaw rotation of a vector,
+//! and the checked loops over quaternion rows and over frames that run them.
+
+use super::conventions::{DirT, Up};
+use super::rows::{first_bad_frame, frame_error, load, quat_error};
+use super::{check_len, vector_len};
+use crate::error::Result;
+use crate::par::for_row_chunks;
+use crate::real::Real;
+
+/// The yaw of one unit quaternion: `(cos theta, sin theta, |horizontal of r'|, vertical of r')`.
+#[inline(always)]
+pub(super) fn yaw_cs<T: Real>(q: T::Quat, d: &DirT<T>, up: Up) -> (T, T, T, T) {
+    let rp = T::rotate(q, d.r);
+    let (bx, by) = up.heading_coords(rp);
+    let u = rp[up.index()];
+    let nb2 = bx * bx + by * by;
+    if nb2 == T::ZERO {
+        return (T::ONE, T::ZERO, T::ZERO, u);
+    }
+    let nb = nb2.sqrt();
+    let inv = T::ONE / nb;
+    let (cb, sb) = (bx * inv, by * inv);
+    (d.ax * cb + d.ay * sb, d.ay * cb - d.ax * sb, nb, u)
+}
+
+/// `(cos(theta/2), sin(theta/2))` from `(cos theta, sin theta)` without trigonometry,
+/// with `cos(theta/2) >= 0` (theta in (-pi, pi]); well conditioned for every theta.
+#[inline(always)]
+pub(super) fn half_angle<T: Real>(c: T, s: T) -> (T, T) {
+    let two = T::ONE + T::ONE;
+    if c >= T::ZERO {
+        let w = (T::HALF * (T::ONE + c)).sqrt();
+        (w, s / (two * w))
+    } else {
+        let mut sh = (T::HALF * (T::ONE - c)).sqrt();
+        if s < T::ZERO {
+            sh = -sh;
+        }
+        (s / (two * sh), sh)
+    }
+}
+
+/// `g_y` as a quaternion in (x, y, z, w) parts.
+#[inline(always)]
+pub(super) fn yaw_quat_of<T: Real>(c: T, s: T, up: Up) -> T::Quat {
+    let (w, sh) = half_angle(c, s);
+    match up {
+        Up::Y => T::quat(T::ZERO, sh, T::ZERO, w),
+        Up::Z => T::quat(T::ZERO, T::ZERO, sh, w),
+    }
+}
+
+/// Rotates `v` about +up by the angle with cosine `c` and sine `s`.
+#[inline(always)]
+pub(super) fn yaw_rotate<T: Real>(c: T, s: T, v: &[T], o: &mut [T], up: Up) {
+    let (x, y, z) = (v[0], v[1], v[2]);
+    match up {
+        Up::Y => {
+            o[0] = c * x + s * z;
+            o[1] = y;
+            o[2] = c * z - s * x;
+        }
+        Up::Z => {
+            o[0] = c * x - s * y;
+            o[1] = s * x + c * y;
+            o[2] = z;
+        }
+    }
+}
+
+pub(super) fn map_quat_rows<T: Real, F>(
+    quat: &[T],
+    out: &mut [T],
+    ostride: usize,
+    sf: bool,
+    f: F,
+) -> Result<()>
+where
+    F: Fn(T::Quat, &mut [T]) + Sync + Send,
+{
+    check_len("quat", quat.len(), 4 * (out.len() / ostride))?;
+    check_len("out", out.len(), ostride * (quat.len() / 4))?;
+    let bad = for_row_chunks(out, ostride, 4 + ostride, |r0, chunk| {
+        let rows = chunk.len() / ostride;
+        let qs = &quat[4 * r0..4 * (r0 + rows)];
+        for (i, (qrow, orow)) in qs
+            .chunks_exact(4)
+            .zip(chunk.chunks_exact_mut(ostride))
+            .enumerate()
+        {
+            match load::<T>(qrow, sf) {
+                Ok(q) => f(q, orow),
+                Err(_) => return Some(r0 + i),
+            }
+        }
+        None
+    });
+    match bad {
+        None => Ok(()),
+        Some(row) => Err(quat_error(quat, row, sf)),
+    }
+}
+
+/// Frames per block of the frame kernels: the yaws of a block are computed first (each
+/// frame an independent chain of square roots and divisions, so they overlap in the
+/// pipeline), then the block's vectors stream through with no dependency between rows.
+pub(super) const BLOCK: usize = 32;
+
+/// Checks every frame, then applies `f(q, vector row, out row)`; block-wise finiteness
+/// checks keep the per-frame loop free of reductions.
+pub(super) fn map_frames<T: Real, F>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    sf: bool,
+    out: &mut [T],
+    f: F,
+) -> Result<()>
+where
+    F: Fn(T::Quat, &[T], &mut [T]) + Sync + Send,
+{
+    let frames = quat.len() / 4;
+    check_len("quat", quat.len(), 4 * frames)?;
+    let need = vector_len(k, frames)?;
+    check_len("vectors", vecs.len(), need)?;
+    check_len("out", out.len(), need)?;
+    if need == 0 {
+        return Ok(());
+    }
+    let stride = 3 * k;
+    let bad = for_row_chunks(out, stride, 4 + 2 * stride, |r0, chunk| {
+        let rows = chunk.len() / stride;
+        for b0 in (0..rows).step_by(BLOCK) {
+            let n = BLOCK.min(rows - b0);
+            let (first, last) = (r0 + b0, r0 + b0 + n);
+            if !T::none_special(&vecs[stride * first..stride * last]) {
+                return Some(first_bad_frame(quat, vecs, stride, first, n, sf).unwrap_or(first));
+            }
+            for (i, ((qrow, vrow), orow)) in quat[4 * first..4 * last]
+                .chunks_exact(4)
+                .zip(vecs[stride * first..stride * last].chunks_exact(stride))
+                .zip(chunk[stride * b0..stride * (b0 + n)].chunks_exact_mut(stride))
+                .enumerate()
+            {
+                let Ok(q) = load::<T>(qrow, sf) else {
+                    return Some(first + i);
+                };
+                f(q, vrow, orow);
+            }
+        }
+        None
+    });
+    match bad {
+        None => Ok(()),
+        Some(frame) => Err(frame_error(quat, vecs, k, frame, sf)),
+    }
+}

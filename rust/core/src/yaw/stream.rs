@@ -1,0 +1,48 @@
+//! Non-temporal (streaming) stores for outputs too large to stay in cache: the one
+//! `unsafe` part of the yaw kernels, isolated here.
+
+/// Outputs at least this large (bytes) are written with non-temporal stores: they cannot
+/// stay in cache anyway, and streaming them saves the read of every output line.
+pub(super) const STREAM_BYTES: usize = 64 << 20;
+
+/// Copies `src` into `dst` (same length), with non-temporal stores where `dst` is 16-byte
+/// aligned (x86-64; a plain copy elsewhere). Call [`stream_fence`] before the data is
+/// handed to another thread.
+#[inline]
+pub(super) fn stream_copy<T: Copy>(src: &[T], dst: &mut [T]) {
+    let n = src.len().min(dst.len());
+    #[cfg(target_arch = "x86_64")]
+    {
+        use core::arch::x86_64::{__m128i, _mm_loadu_si128, _mm_stream_si128};
+        let bytes = n * core::mem::size_of::<T>();
+        let s = src.as_ptr().cast::<u8>();
+        let d = dst.as_mut_ptr().cast::<u8>();
+        let head = d.align_offset(16).min(bytes);
+        // SAFETY: `s` and `d` are valid for `bytes` bytes (slices of `n` elements of a
+        // `Copy` type, which may be copied bytewise) and do not overlap (`&` vs `&mut`);
+        // every streamed address `d + i` is 16-byte aligned (`head` aligns it, `i` steps
+        // by 16) and `i + 16 <= bytes`; SSE2 is part of the x86-64 baseline.
+        unsafe {
+            core::ptr::copy_nonoverlapping(s, d, head);
+            let mut i = head;
+            while i + 16 <= bytes {
+                let x = _mm_loadu_si128(s.add(i).cast::<__m128i>());
+                _mm_stream_si128(d.add(i).cast::<__m128i>(), x);
+                i += 16;
+            }
+            core::ptr::copy_nonoverlapping(s.add(i), d.add(i), bytes - i);
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    dst[..n].copy_from_slice(&src[..n]);
+}
+
+/// Orders the non-temporal stores of [`stream_copy`] before everything after it.
+#[inline]
+pub(super) fn stream_fence() {
+    #[cfg(target_arch = "x86_64")]
+    // SAFETY: SSE (sfence) is part of the x86-64 baseline.
+    unsafe {
+        core::arch::x86_64::_mm_sfence();
+    }
+}
