@@ -12,6 +12,7 @@ mod number;
 mod par;
 pub mod real;
 pub mod search;
+mod vec3;
 pub mod yaw;
 
 pub use error::{Error, Result, RowProblem};

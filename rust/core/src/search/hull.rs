@@ -15,6 +15,8 @@
 use core::cmp::{Ordering, Reverse};
 use std::collections::BinaryHeap;
 
+use crate::vec3::cube_face;
+
 /// Quantisation scale: coordinates in [-1, 1] become integers in [-2^40, 2^40].
 const SCALE: f64 = (1u64 << 40) as f64;
 
@@ -68,19 +70,10 @@ const BUCKET_SIDE: usize = 48;
 /// The cube-map cell of a direction.
 #[inline]
 fn cell(p: [f64; 3]) -> usize {
-    let a = [p[0].abs(), p[1].abs(), p[2].abs()];
-    let (axis, u, v) = if a[0] >= a[1] && a[0] >= a[2] {
-        (0, p[1], p[2])
-    } else if a[1] >= a[2] {
-        (1, p[0], p[2])
-    } else {
-        (2, p[0], p[1])
-    };
-    let m = a[axis];
+    let (face, u, v, m) = cube_face(p);
     if m.is_nan() || m <= 0.0 {
         return 0;
     }
-    let face = 2 * axis + usize::from(p[axis] < 0.0);
     let side = BUCKET_SIDE as f64;
     let iu = (((u / m + 1.0) * 0.5 * side) as usize).min(BUCKET_SIDE - 1);
     let iv = (((v / m + 1.0) * 0.5 * side) as usize).min(BUCKET_SIDE - 1);
@@ -362,11 +355,6 @@ impl Hull {
 mod tests {
     use super::*;
 
-    fn unit(v: [f64; 3]) -> [f64; 3] {
-        let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-        [v[0] / n, v[1] / n, v[2] / n]
-    }
-
     #[test]
     fn octahedron_inradius() {
         let e = |i: usize, s: f64| {
@@ -397,6 +385,5 @@ mod tests {
                 assert!(g.alive && g.nb.contains(&(i as u32)));
             }
         }
-        let _ = unit([1.0, 1.0, 1.0]);
     }
 }

@@ -1,4 +1,8 @@
+use super::points::up_in_root;
+use super::tree::Tree;
 use super::*;
+use crate::vec3::scale;
+use crate::yaw::{Conventions, Up};
 
 /// SplitMix64: a tiny deterministic generator for test data.
 struct Rng(u64);

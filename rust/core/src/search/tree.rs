@@ -15,14 +15,10 @@
 use rayon::prelude::*;
 
 use super::UpPoints;
+use crate::vec3::{cube_face, unit};
 
 /// Above this many points the build runs its maps in parallel.
 const PAR: usize = 1 << 16;
-
-fn unit(v: [f64; 3]) -> Option<[f64; 3]> {
-    let n = (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
-    (n > 1e-300 && n.is_finite()).then(|| [v[0] / n, v[1] / n, v[2] / n])
-}
 
 /// Points per leaf.
 pub(crate) const LEAF: usize = 32;
@@ -94,17 +90,10 @@ fn hilbert(x: u32, y: u32) -> u32 {
 /// index on that face (19 bits).
 #[inline]
 fn sort_key(v: [f64; 3]) -> u32 {
-    let a = [v[0].abs(), v[1].abs(), v[2].abs()];
-    let (axis, u, w) = if a[0] >= a[1] && a[0] >= a[2] {
-        (0, v[1], v[2])
-    } else if a[1] >= a[2] {
-        (1, v[0], v[2])
-    } else {
-        (2, v[0], v[1])
-    };
+    let (face, u, w, m) = cube_face(v);
     let half = 0.5 * (1u32 << ORDER) as f64;
-    let scale = half / a[axis];
-    let face = 2 * axis as u32 + u32::from(v[axis] < 0.0);
+    let scale = half / m;
+    let face = face as u32;
     let q = |c: f64| ((c * scale + half) as u32).min((1 << ORDER) - 1);
     (face << (2 * ORDER)) | hilbert(q(u), q(w))
 }

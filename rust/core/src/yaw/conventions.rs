@@ -1,8 +1,9 @@
 //! The conventions of every call: the world vertical ([`Up`]), the quaternion layout
 //! ([`Conventions`]) and the motion direction ([`Direction`]).
 
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, RowProblem};
 use crate::real::Real;
+use crate::vec3::normalize;
 
 /// The world's vertical axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -57,19 +58,14 @@ impl Direction {
     /// # Errors
     /// [`Error::BadDirection`] if `r` is zero or not finite.
     pub fn new(r: [f64; 3], up: Up) -> Result<Self> {
-        let n2 = r[0] * r[0] + r[1] * r[1] + r[2] * r[2];
-        if !n2.is_finite() {
-            return Err(Error::BadDirection(format!(
-                "`direction` must be finite, got {r:?}"
-            )));
-        }
-        if n2 == 0.0 {
-            return Err(Error::BadDirection(
-                "`direction` must be a non-zero 3-vector, got [0, 0, 0]".into(),
-            ));
-        }
-        let inv = 1.0 / n2.sqrt();
-        let r = [r[0] * inv, r[1] * inv, r[2] * inv];
+        let r = normalize(r).map_err(|problem| {
+            Error::BadDirection(match problem {
+                RowProblem::NonFinite => format!("`direction` must be finite, got {r:?}"),
+                RowProblem::ZeroNorm => {
+                    "`direction` must be a non-zero 3-vector, got [0, 0, 0]".to_string()
+                }
+            })
+        })?;
         let (hx, hy) = up.heading_coords(r);
         let h2 = hx * hx + hy * hy;
         let head = if h2 == 0.0 {
