@@ -1,133 +1,140 @@
-//! Bindings of `dirinv_core::search`: lists of clips in, one list of rows per clip out.
+//! Bindings of `dirinv_core::search`: lists of clips in, one list of [`SearchResult`] per
+//! clip out.
 //!
-//! Every clip is a flat C-contiguous float32/float64 buffer of quaternion rows. The clips are
-//! searched in parallel (rayon over clips, each search parallel inside) with the GIL
-//! released. A clip that fails does not fail the others: its entry is the exception object,
-//! which the Python layer raises with the clip's index in the message.
+//! Every clip is a flat C-contiguous float32/float64 buffer of quaternion rows. The core
+//! searches the clips in parallel ([`core_search::search_clips`]) with the GIL released; this
+//! module only converts. A clip that fails does not fail the others: its entry is the
+//! exception object, which the Python layer raises with the clip's index in the message.
 
-use dirinv_core::search::{self as core_search, Found, GridAccel, UpPoints};
-use dirinv_core::{Conventions, Error};
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
+use dirinv_core::search::{self as core_search, Clip, ClipResult, Found, GridAccel, Job, Method};
+use dirinv_core::Conventions;
+use numpy::ndarray::Array2;
+use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyMemoryError, PyValueError};
 use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedStr;
 use pyo3::types::PyList;
-use rayon::prelude::*;
 
 use crate::{dtype_error, in_pool, parse_up, CoreError};
 
-enum Clip<'a> {
-    F64(&'a [f64]),
-    F32(&'a [f32]),
+/// One scored direction of a search.
+#[pyclass(frozen, get_all, skip_from_py_object, module = "dirinv._core")]
+#[derive(Clone, Debug)]
+pub(crate) struct SearchResult {
+    /// The search that produced it: "grid", "exact", "auto" or "score" (the clearance of a
+    /// given direction; the root axes of a report).
+    method: String,
+    /// For method "auto": the rule that fired, "facing", "lateral" or "exact"; else None.
+    rule: Option<String>,
+    /// Unit vector in the root frame.
+    direction: (f64, f64, f64),
+    /// `min_t arccos |direction . p_t|`, radians in [0, pi/2].
+    clearance: f64,
+    /// The lowest frame attaining the clearance.
+    worst_frame: usize,
+    /// `max_t |direction . p_t|`, the score the searches minimise.
+    max_dot: f64,
+    /// When the exact optimum was computed: "general", "great_circle" or "collinear".
+    case: Option<String>,
+    /// For method "grid": the index of `direction` in `fibonacci_sphere(samples)`.
+    grid_index: Option<usize>,
+    /// When the exact optimum was computed: vertices of its certified hull (0 for the
+    /// degenerate cases).
+    hull_vertices: Option<usize>,
 }
 
-/// One answer row: (name, direction, clearance, worst_frame, max_dot, info, index).
-type Row = (String, (f64, f64, f64), f64, usize, f64, String, i64);
-
-fn row(name: &str, f: &Found, info: &str, index: i64) -> Row {
-    let d = f.direction;
-    (
-        name.to_string(),
-        (d[0], d[1], d[2]),
-        f.clearance,
-        f.worst_frame,
-        f.max_dot,
-        info.to_string(),
-        index,
-    )
+#[pymethods]
+impl SearchResult {
+    fn __repr__(&self) -> String {
+        let (x, y, z) = self.direction;
+        format!(
+            "SearchResult(method={:?}, rule={:?}, direction=({x}, {y}, {z}), clearance={}, \
+             worst_frame={})",
+            self.method, self.rule, self.clearance, self.worst_frame
+        )
+    }
 }
 
-#[derive(Clone, Copy)]
-enum Method {
-    Grid(usize, GridAccel),
-    Exact,
-    Auto,
-    Report,
-    Score,
-}
-
-#[derive(Clone, Copy)]
-struct Job {
-    conv: Conventions,
-    method: Method,
-    facing: [f64; 3],
-    lateral: [f64; 3],
-    min_clearance: f64,
-}
-
-fn run(p: &UpPoints, job: &Job) -> Result<Vec<Row>, Error> {
-    let prefer = [job.facing, job.lateral];
-    Ok(match job.method {
-        Method::Grid(n, accel) => {
-            let g = core_search::grid(p, n, accel)?;
-            vec![row("grid", &g.found, "", g.index as i64)]
+impl SearchResult {
+    fn new(method: &str, f: &Found) -> Self {
+        let d = f.direction;
+        SearchResult {
+            method: method.to_string(),
+            rule: None,
+            direction: (d[0], d[1], d[2]),
+            clearance: f.clearance,
+            worst_frame: f.worst_frame,
+            max_dot: f.max_dot,
+            case: None,
+            grid_index: None,
+            hull_vertices: None,
         }
-        Method::Exact => {
-            let e = core_search::exact(p, prefer)?;
-            vec![row(
-                "exact",
-                &e.found,
-                e.case.name(),
-                e.hull_vertices as i64,
-            )]
+    }
+
+    fn exact(e: &core_search::Exact) -> Self {
+        SearchResult {
+            case: Some(e.case.name().to_string()),
+            hull_vertices: Some(e.hull_vertices),
+            ..SearchResult::new("exact", &e.found)
         }
-        Method::Auto => {
-            let a = core_search::auto(p, job.facing, job.lateral, job.min_clearance)?;
-            let case = a.exact.map_or("", |e| e.case.name());
-            vec![row(a.rule.name(), &a.found, case, -1)]
+    }
+
+    fn auto(a: &core_search::Auto) -> Self {
+        SearchResult {
+            rule: Some(a.rule.name().to_string()),
+            case: a.exact.map(|e| e.case.name().to_string()),
+            hull_vertices: a.exact.map(|e| e.hull_vertices),
+            ..SearchResult::new("auto", &a.found)
         }
-        Method::Score => vec![row("score", &core_search::evaluate(p, job.facing)?, "", -1)],
-        Method::Report => {
-            let r = core_search::report(p, job.facing, job.lateral, job.min_clearance)?;
-            let case = r.auto.exact.map_or("", |e| e.case.name());
-            vec![
-                row("x", &r.axes[0], "", -1),
-                row("y", &r.axes[1], "", -1),
-                row("z", &r.axes[2], "", -1),
-                row(r.auto.rule.name(), &r.auto.found, case, -1),
-                row(
-                    "exact",
-                    &r.exact.found,
-                    r.exact.case.name(),
-                    r.exact.hull_vertices as i64,
-                ),
-            ]
-        }
-    })
+    }
 }
 
-fn run_clip(c: &Clip<'_>, job: &Job) -> Result<Vec<Row>, Error> {
-    let p = match c {
-        Clip::F64(s) => UpPoints::from_quat(s, job.conv)?,
-        Clip::F32(s) => UpPoints::from_quat(s, job.conv)?,
-    };
-    run(&p, job)
+/// The results of one clip: one per method, five for a report (root +X, +Y, +Z, the
+/// automatic choice, the exact optimum).
+fn results(r: &ClipResult) -> Vec<SearchResult> {
+    match r {
+        ClipResult::Grid(g) => vec![SearchResult {
+            grid_index: Some(g.index),
+            ..SearchResult::new("grid", &g.found)
+        }],
+        ClipResult::Exact(e) => vec![SearchResult::exact(e)],
+        ClipResult::Auto(a) => vec![SearchResult::auto(a)],
+        ClipResult::Score(f) => vec![SearchResult::new("score", f)],
+        ClipResult::Report(r) => vec![
+            SearchResult::new("score", &r.axes[0]),
+            SearchResult::new("score", &r.axes[1]),
+            SearchResult::new("score", &r.axes[2]),
+            SearchResult::auto(&r.auto),
+            SearchResult::exact(&r.exact),
+        ],
+    }
 }
 
 /// Searches every clip of `clips` (a list of flat quaternion buffers).
 ///
 /// `method`: "grid", "exact", "auto", "report" or "score" (the clearance of `facing`);
-/// `accel`: "tree" or "scan" (grid only). Returns, per clip, a list of rows
-/// `(name, direction, clearance, worst_frame, max_dot, info, index)` or the exception.
+/// `accel`: "tree" (None, the default) or "scan" (grid only). Returns, per clip, a list of `SearchResult` or the
+/// exception.
 #[pyfunction]
-#[pyo3(signature = (clips, up, scalar_first, method, samples, facing, lateral, min_clearance, accel="tree"))]
+#[pyo3(signature = (clips, up, scalar_first, method, samples, facing, lateral, min_clearance, accel=None))]
 #[allow(clippy::too_many_arguments)]
 fn search_clips<'py>(
     py: Python<'py>,
     clips: &Bound<'py, PyList>,
-    up: &str,
+    up: PyBackedStr,
     scalar_first: bool,
-    method: &str,
+    method: PyBackedStr,
     samples: usize,
     facing: [f64; 3],
     lateral: [f64; 3],
     min_clearance: f64,
-    accel: &str,
+    accel: Option<PyBackedStr>,
 ) -> PyResult<Vec<Py<PyAny>>> {
     let conv = Conventions {
-        up: parse_up(up)?,
+        up: parse_up(&up)?,
         scalar_first,
     };
-    let accel = match accel {
+    let accel = match accel.as_deref().unwrap_or("tree") {
         "tree" => GridAccel::Tree,
         "scan" => GridAccel::Scan,
         other => {
@@ -136,8 +143,8 @@ fn search_clips<'py>(
             )))
         }
     };
-    let method = match method {
-        "grid" => Method::Grid(samples, accel),
+    let method = match &*method {
+        "grid" => Method::Grid { samples, accel },
         "exact" => Method::Exact,
         "auto" => Method::Auto,
         "report" => Method::Report,
@@ -182,52 +189,44 @@ fn search_clips<'py>(
         slices.push((*i, Clip::F32(a.as_slice()?)));
     }
     slices.sort_by_key(|(i, _)| *i);
-    let results: Vec<Result<Vec<Row>, Error>> = py.detach(|| {
-        in_pool(|| {
-            if slices.len() == 1 {
-                vec![run_clip(&slices[0].1, &job)]
-            } else {
-                slices
-                    .par_iter()
-                    .with_max_len(1)
-                    .map(|(_, c)| run_clip(c, &job))
-                    .collect()
-            }
-        })
-    });
-    let mut out = Vec::with_capacity(results.len());
-    for r in results {
+    let slices: Vec<Clip<'_>> = slices.into_iter().map(|(_, c)| c).collect();
+    let answers = py.detach(|| in_pool(|| core_search::search_clips(&slices, &job)));
+    let mut out = Vec::with_capacity(answers.len());
+    for r in answers {
         out.push(match r {
-            Ok(rows) => rows.into_pyobject(py)?.into_any().unbind(),
+            Ok(r) => results(&r).into_pyobject(py)?.into_any().unbind(),
             Err(e) => PyErr::from(CoreError(e)).into_value(py).into_any(),
         });
     }
     Ok(out)
 }
 
-/// The `n` directions of the symmetric spherical Fibonacci lattice as a flat list of
-/// 3 * n floats (x0, y0, z0, x1, ...).
+/// The `n` directions of the symmetric spherical Fibonacci lattice as an (n, 3) float64
+/// array.
 #[pyfunction]
-fn fibonacci_sphere(py: Python<'_>, n: usize) -> PyResult<Vec<f64>> {
+fn fibonacci_sphere(py: Python<'_>, n: usize) -> PyResult<Bound<'_, PyArray2<f64>>> {
     // A fallible allocation: a huge `n` is a MemoryError, not a capacity-overflow panic or
     // an abort of the process.
+    let too_large = || {
+        PyMemoryError::new_err(format!(
+            "cannot allocate {n} lattice points (`n` too large)"
+        ))
+    };
     let mut out: Vec<f64> = Vec::new();
     n.checked_mul(3)
         .and_then(|len| out.try_reserve_exact(len).ok())
-        .ok_or_else(|| {
-            PyMemoryError::new_err(format!(
-                "cannot allocate {n} lattice points (`n` too large)"
-            ))
-        })?;
+        .ok_or_else(too_large)?;
     py.detach(|| {
         for i in 0..n {
             out.extend_from_slice(&core_search::lattice_point(i, n));
         }
     });
-    Ok(out)
+    let a = Array2::from_shape_vec((n, 3), out).map_err(|_| too_large())?;
+    Ok(a.into_pyarray(py))
 }
 
 pub(crate) fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<SearchResult>()?;
     m.add_function(wrap_pyfunction!(search_clips, m)?)?;
     m.add_function(wrap_pyfunction!(fibonacci_sphere, m)?)?;
     Ok(())

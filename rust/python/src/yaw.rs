@@ -5,6 +5,7 @@ use dirinv_core::{Conventions, Direction};
 use numpy::{Element, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadwriteArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::pybacked::PyBackedStr;
 
 use crate::{dtype_error, in_pool, parse_up, CoreError};
 
@@ -70,11 +71,11 @@ macro_rules! rows_binding {
             py: Python<'_>,
             quat: &Bound<'_, PyAny>,
             direction: [f64; 3],
-            up: &str,
+            up: PyBackedStr,
             scalar_first: bool,
             out: &Bound<'_, PyAny>,
         ) -> PyResult<()> {
-            let conv = conventions(up, scalar_first)?;
+            let conv = conventions(&up, scalar_first)?;
             let dir = self::direction(direction, conv)?;
             with_float!(quat, "quat", T => {
                 let q: PyReadonlyArray1<T> = read(quat, "quat")?;
@@ -143,11 +144,11 @@ fn to_invariant(
     vectors: &Bound<'_, PyAny>,
     k: usize,
     direction: [f64; 3],
-    up: &str,
+    up: PyBackedStr,
     scalar_first: bool,
     out: &Bound<'_, PyAny>,
 ) -> PyResult<()> {
-    let conv = conventions(up, scalar_first)?;
+    let conv = conventions(&up, scalar_first)?;
     let dir = self::direction(direction, conv)?;
     with_float!(quat, "quat", T => {
         let q: PyReadonlyArray1<T> = read(quat, "quat")?;
@@ -169,12 +170,12 @@ fn canonicalize_with_vectors(
     vectors: &Bound<'_, PyAny>,
     k: usize,
     direction: [f64; 3],
-    up: &str,
+    up: PyBackedStr,
     scalar_first: bool,
     out_quat: &Bound<'_, PyAny>,
     out_vectors: &Bound<'_, PyAny>,
 ) -> PyResult<()> {
-    let conv = conventions(up, scalar_first)?;
+    let conv = conventions(&up, scalar_first)?;
     let dir = self::direction(direction, conv)?;
     with_float!(quat, "quat", T => {
         let q: PyReadonlyArray1<T> = read(quat, "quat")?;

@@ -23,6 +23,7 @@
 //! - [`auto`]: the paper's policy: the facing axis if its clearance reaches the threshold,
 //!   else the lateral axis, else the exact optimum.
 
+mod clips;
 mod exact;
 mod grid;
 mod hull;
@@ -35,6 +36,7 @@ use rayon::prelude::*;
 use crate::error::{Error, Result};
 use crate::vec3::{cross, dot, norm, unit};
 
+pub use clips::{search_clip, search_clips, Clip, ClipResult, Job, Method};
 pub use exact::{exact, Case, Exact};
 pub use grid::{grid, GridAccel, GridFound, MAX_SAMPLES};
 pub use lattice::{fibonacci_sphere, lattice_point, sincos_turns};

@@ -315,3 +315,45 @@ fn grid_rejects_absurd_sample_counts() {
         [x + 0.0, y + 0.0, z + 0.0]
     });
 }
+
+#[test]
+fn search_clips_answers_each_clip_in_order_with_its_own_error() {
+    let conv = Conventions {
+        up: Up::Y,
+        scalar_first: false,
+    };
+    let good = [0.0f64, 0.0, 0.0, 1.0, 0.1, 0.2, 0.0, 0.9];
+    let bad = [0.0f64; 4];
+    let good32 = [0.0f32, 0.0, 0.0, 1.0];
+    let clips = [Clip::F64(&good), Clip::F64(&bad), Clip::F32(&good32)];
+    for method in [
+        Method::Grid {
+            samples: 64,
+            accel: GridAccel::Scan,
+        },
+        Method::Exact,
+        Method::Auto,
+        Method::Report,
+        Method::Score,
+    ] {
+        let job = Job {
+            conv,
+            method,
+            facing: [1.0, 0.0, 0.0],
+            lateral: [0.0, 0.0, 1.0],
+            min_clearance: 0.5,
+        };
+        let res = search_clips(&clips, &job);
+        assert_eq!(res.len(), 3);
+        assert_eq!(res[0], search_clip(&clips[0], &job));
+        assert_eq!(
+            res[1]
+                .as_ref()
+                .map_err(ToString::to_string)
+                .err()
+                .as_deref(),
+            Some("quat[0] has zero norm")
+        );
+        assert!(res[2].is_ok());
+    }
+}
