@@ -182,6 +182,14 @@ def _grid_cases(clips):
     yield random_quat(rng, 5000, 0.3), False, "clustered"
 
 
+
+def _scan_grid(q, samples, scalar_first=False):
+    """The grid search through the plain scan instead of the tree (the private switch)."""
+    return dirinv.search._motion_direction(
+        q, "grid", samples, math.radians(30.0), "y", scalar_first, None, None, "scan"
+    )
+
+
 @pytest.mark.parametrize("samples", [1, 2, 7, 256, 4096])
 def test_rust_grid_equals_numpy_algorithm_1(clips, samples):
     for q, sf, name in _grid_cases(clips):
@@ -199,9 +207,7 @@ def test_rust_grid_equals_numpy_algorithm_1(clips, samples):
             == i
         )
         # The tree-accelerated visit and the plain scan agree bit for bit.
-        s = dirinv.motion_direction(
-            q, method="grid", samples=samples, scalar_first=sf, _accel="scan"
-        )
+        s = _scan_grid(q, samples, scalar_first=sf)
         assert (s.lattice_index, s.clearance, s.worst_frame) == (
             g.lattice_index,
             g.clearance,
@@ -412,7 +418,7 @@ def test_gil_is_released_during_the_search():
 
     def work():
         state["start"] = time.perf_counter()
-        dirinv.motion_direction(q, method="grid", samples=16_384, _accel="scan")
+        _scan_grid(q, 16_384)
         state["end"] = time.perf_counter()
 
     worker = threading.Thread(target=work)

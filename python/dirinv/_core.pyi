@@ -15,7 +15,7 @@ Errors: a bad row raises :class:`RowError` (a ``ValueError``) with
 raise ``TypeError``.
 """
 
-from typing import Any, Dict, List, Optional, Tuple, TypeVar, Union
+from typing import Any, Dict, List, Optional, Tuple, TypeVar, Union, final
 
 import numpy as np
 import numpy.typing as npt
@@ -36,6 +36,7 @@ __all__ = [
     "BvhParseError",
     "parse_bvh",
     "deepmimic_frames",
+    "SearchResult",
     "search_clips",
     "fibonacci_sphere",
 ]
@@ -148,7 +149,35 @@ def deepmimic_frames(data: bytes) -> Optional[npt.NDArray[np.float64]]:
     """The ``"Frames"`` table of a DeepMimic motion file's bytes as a (rows, cols) array, or
     None when the one-pass reader does not apply (parse the JSON fully then)."""
 
-_Row = Tuple[str, Tuple[float, float, float], float, int, float, str, Optional[int]]
+@final
+class SearchResult:
+    """One scored direction of a search (immutable).
+
+    ``method`` is the search that produced it: "grid", "exact", "auto" or "score" (the
+    clearance of a given direction; the root axes of a report). ``rule`` is the rule of
+    method "auto" that fired ("facing", "lateral" or "exact"), else None. ``case`` and
+    ``hull_vertices`` are set when the exact optimum was computed, ``grid_index`` (the index
+    of ``direction`` in ``fibonacci_sphere(samples)``) for method "grid" only.
+    """
+
+    @property
+    def method(self) -> str: ...
+    @property
+    def rule(self) -> Optional[str]: ...
+    @property
+    def direction(self) -> Tuple[float, float, float]: ...
+    @property
+    def clearance(self) -> float: ...
+    @property
+    def worst_frame(self) -> int: ...
+    @property
+    def max_dot(self) -> float: ...
+    @property
+    def case(self) -> Optional[str]: ...
+    @property
+    def grid_index(self) -> Optional[int]: ...
+    @property
+    def hull_vertices(self) -> Optional[int]: ...
 
 def search_clips(
     clips: List[npt.NDArray[_Float]],
@@ -159,12 +188,13 @@ def search_clips(
     facing: _Vec3,
     lateral: _Vec3,
     min_clearance: float,
-    accel: str = "tree",
-) -> List[Union[List[_Row], BaseException]]:
+    accel: Optional[str] = None,
+) -> List[Union[List[SearchResult], BaseException]]:
     """Motion-direction search over clips of flat quaternion buffers (GIL released, clips in
-    parallel). ``method``: "grid", "exact", "auto", "report" or "score". Per clip, a list of
-    rows ``(name, direction, clearance, worst_frame, max_dot, info, index)`` or the exception
-    that clip raised."""
+    parallel). ``method``: "grid", "exact", "auto", "report" or "score"; ``accel``: "tree"
+    (None) or "scan", grid only. Per clip, a list of :class:`SearchResult` (five for
+    "report": root +X, +Y, +Z, the automatic choice, the exact optimum; one otherwise) or
+    the exception that clip raised."""
 
-def fibonacci_sphere(n: int) -> List[float]:
-    """The ``n`` directions of the symmetric spherical Fibonacci lattice, flat (3 * n,)."""
+def fibonacci_sphere(n: int) -> npt.NDArray[np.float64]:
+    """The ``n`` directions of the symmetric spherical Fibonacci lattice, shape (n, 3)."""

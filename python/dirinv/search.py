@@ -219,7 +219,7 @@ def fibonacci_sphere(n: int) -> np.ndarray:
     ([0.75, 0.25, -0.25, -0.75], True)
     """
     n = _count(n, "n", minimum=0)
-    return np.asarray(_core.fibonacci_sphere(n), dtype=np.float64).reshape(n, 3)
+    return _core.fibonacci_sphere(n)
 
 
 # ----------------------------------------------------------------------------- input
@@ -301,7 +301,7 @@ def _search(
     samples: int,
     min_clearance: float,
     accel: str,
-) -> List[List[tuple]]:
+) -> List[List["_core.SearchResult"]]:
     """Runs the Rust search, one call per group of clips sharing their conventions."""
     groups: Dict[tuple, List[int]] = {}
     for i, c in enumerate(clips):
@@ -327,21 +327,22 @@ def _search(
     return out
 
 
-def _direction_of(row: tuple, method: str, clip: _Clip, samples: Optional[int]) -> MotionDirection:
-    name, d, clearance, worst, max_dot, info, index = row
-    direction = np.array(d, dtype=np.float64)
+def _direction_of(
+    res: "_core.SearchResult", method: str, clip: _Clip, samples: Optional[int]
+) -> MotionDirection:
+    direction = np.array(res.direction, dtype=np.float64)
     direction.setflags(write=False)
     return MotionDirection(
         direction=direction,
-        clearance=float(clearance),
-        worst_frame=int(worst),
+        clearance=res.clearance,
+        worst_frame=res.worst_frame,
         method=method,
-        rule=name,
+        rule=res.rule or res.method,
         frames=clip.frames,
-        case=info,
-        samples=samples if name == "grid" else None,
-        lattice_index=int(index) if name == "grid" else None,
-        max_dot=float(max_dot),
+        case=res.case or "",
+        samples=samples if res.method == "grid" else None,
+        lattice_index=res.grid_index,
+        max_dot=res.max_dot,
     )
 
 
@@ -375,7 +376,6 @@ def motion_direction(
     scalar_first: bool = False,
     facing: Any = None,
     lateral: Any = None,
-    _accel: str = "tree",
 ) -> Any:
     """The motion direction of a clip: a root-frame direction that stays far from vertical.
 
@@ -443,12 +443,30 @@ def motion_direction(
     >>> dirinv.motion_direction(quat, method="auto").rule
     'lateral'
     """
+    return _motion_direction(
+        quat, method, samples, min_clearance, up, scalar_first, facing, lateral, "tree"
+    )
+
+
+def _motion_direction(
+    quat: Any,
+    method: str,
+    samples: int,
+    min_clearance: float,
+    up: str,
+    scalar_first: bool,
+    facing: Any,
+    lateral: Any,
+    accel: str,
+) -> Any:
+    """:func:`motion_direction` with the grid search's accelerator chosen: "tree" or "scan"
+    (the plain scan, identical answers; for tests and benches)."""
     if method not in _METHODS:
         raise ValueError(f'`method` must be "exact", "grid" or "auto", got {method!r}.')
     samples = _count(samples, "samples", minimum=1)
     threshold = _threshold(min_clearance)
     listed, clips = _clips(quat, up, scalar_first, facing, lateral)
-    rows = _search(clips, listed, method, samples, threshold, _accel)
+    rows = _search(clips, listed, method, samples, threshold, accel)
     res = [
         _direction_of(r[0], method, c, samples if method == "grid" else None)
         for r, c in zip(rows, clips)
@@ -496,10 +514,9 @@ def clearance_report(
     results = _search(clips, listed, "report", 1, threshold, "tree")
     out = []
     for rows, c in zip(results, clips):
-        names = ["root +X", "root +Y", "root +Z", f"auto ({rows[3][0]})", "exact optimum"]
+        names = ["root +X", "root +Y", "root +Z", f"auto ({rows[3].rule})", "exact optimum"]
         table = tuple(
-            ReportRow(n, tuple(float(v) for v in r[1]), float(r[2]), int(r[3]))
-            for n, r in zip(names, rows)
+            ReportRow(n, r.direction, r.clearance, r.worst_frame) for n, r in zip(names, rows)
         )
         out.append(
             ClearanceReport(
