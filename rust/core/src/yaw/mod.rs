@@ -37,6 +37,17 @@ fn check_len(what: &str, got: usize, expected: usize) -> Result<()> {
     }
 }
 
+/// Checks the buffers of a per-frame vector kernel: whole quaternions, and `k` vectors per
+/// frame in `vecs` and in `out`. Returns their length, `3 k frames`.
+fn check_frames<T>(quat: &[T], vecs: &[T], k: usize, out: &[T]) -> Result<usize> {
+    let frames = quat.len() / 4;
+    check_len("quat", quat.len(), 4 * frames)?;
+    let need = vector_len(k, frames)?;
+    check_len("vectors", vecs.len(), need)?;
+    check_len("out", out.len(), need)?;
+    Ok(need)
+}
+
 /// `3 k frames`, the length of the vector buffers, or a shape error if it overflows.
 fn vector_len(k: usize, frames: usize) -> Result<usize> {
     k.checked_mul(3)
@@ -187,12 +198,7 @@ pub fn to_invariant<T: Real>(
     conv: Conventions,
     out: &mut [T],
 ) -> Result<()> {
-    let frames = quat.len() / 4;
-    check_len("quat", quat.len(), 4 * frames)?;
-    let need = vector_len(k, frames)?;
-    check_len("vectors", vecs.len(), need)?;
-    check_len("out", out.len(), need)?;
-    if need == 0 {
+    if check_frames(quat, vecs, k, out)? == 0 {
         return Ok(());
     }
     yaw_frames(quat, vecs, k, dir, conv, None, out)

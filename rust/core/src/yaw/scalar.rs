@@ -3,7 +3,7 @@
 
 use super::conventions::{DirT, Up};
 use super::rows::{first_bad_frame, frame_error, load, quat_error};
-use super::{check_len, vector_len};
+use super::{check_frames, check_len};
 use crate::error::Result;
 use crate::par::for_row_chunks;
 use crate::real::Real;
@@ -120,12 +120,7 @@ pub(super) fn map_frames<T: Real, F>(
 where
     F: Fn(T::Quat, &[T], &mut [T]) + Sync + Send,
 {
-    let frames = quat.len() / 4;
-    check_len("quat", quat.len(), 4 * frames)?;
-    let need = vector_len(k, frames)?;
-    check_len("vectors", vecs.len(), need)?;
-    check_len("out", out.len(), need)?;
-    if need == 0 {
+    if check_frames(quat, vecs, k, out)? == 0 {
         return Ok(());
     }
     let stride = 3 * k;
