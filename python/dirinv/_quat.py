@@ -149,6 +149,6 @@ def rotation_about_up(theta: Any, up: str) -> NDArray[np.float64]:
 
 def conjugate(quat: NDArray[Any]) -> NDArray[Any]:
     """(x, y, z, w) quaternions with the vector part negated (the inverse of unit ones), a copy."""
-    out = quat.copy()
+    out: NDArray[Any] = quat.copy()
     out[..., :3] *= -1.0
     return out

@@ -108,7 +108,8 @@ def sign_continuous(quat: Any, axis: int = 0, *, scalar_first: bool = False) -> 
     ax = axis % nb
     qm = np.moveaxis(q, ax, 0)
     if qm.shape[0] == 0:
-        return q.copy()
+        empty: np.ndarray = q.copy()
+        return empty
     w = qm[0, ..., 0 if scalar_first else 3]
     first = np.where(w < 0, -1, 1).astype(np.int8)
     steps = np.where(np.einsum("...i,...i->...", qm[1:], qm[:-1]) < 0, -1, 1).astype(np.int8)

@@ -32,7 +32,7 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._conventions import float_array, parse_direction, parse_flag, parse_up
+from ._conventions import Vector3, float_array, parse_direction, parse_flag, parse_up
 from .motion import Motion, motion_conventions
 
 __all__ = [
@@ -241,24 +241,48 @@ def _is_clip_list(quat: Any) -> bool:
     return all(isinstance(c, Motion) or (isinstance(c, np.ndarray) and c.ndim == 2) for c in quat)
 
 
-class _Clip:
-    __slots__ = ("flat", "up", "scalar_first", "facing", "lateral", "frames", "name")
+@dataclasses.dataclass(frozen=True)
+class Clip:
+    """One clip ready for the core: flat (x, y, z, w) or (w, x, y, z) rows and its conventions."""
+
+    flat: np.ndarray  # (4 T,) contiguous float32/float64
+    up: str
+    scalar_first: bool
+    facing: Vector3
+    lateral: Vector3
+    name: str = ""
+
+    @property
+    def frames(self) -> int:
+        return int(self.flat.size // 4)
 
 
-def _clip(x: Any, where: str, up: Any, scalar_first: bool, facing: Any, lateral: Any) -> _Clip:
-    c = _Clip()
-    c.name = ""
+def clip_of(
+    x: Any,
+    where: str = "",
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    facing: Any = None,
+    lateral: Any = None,
+) -> Clip:
+    """One clip (a Motion, or (T, 4) quaternions) with its conventions checked.
+
+    ``where`` names the clip in error messages (``"[3]"`` for the fourth of a list). A
+    Motion brings its own ``up``, layout and rig axes (``facing``/``lateral`` override the
+    axes); arrays take ``up`` (None is "y"), ``scalar_first`` and the axes "x" and "z".
+    """
     if isinstance(x, Motion):
         arr = float_array(x.root_quat, f"quat{where}", 4)
-        c.up, c.scalar_first = motion_conventions(x, up, scalar_first)
-        c.facing = parse_direction(x.facing if facing is None else facing, "facing")
-        c.lateral = parse_direction(x.lateral if lateral is None else lateral, "lateral")
-        c.name = str(getattr(x, "name", ""))
+        u, sf = motion_conventions(x, up, scalar_first)
+        f = parse_direction(x.facing if facing is None else facing, "facing")
+        lat = parse_direction(x.lateral if lateral is None else lateral, "lateral")
+        name = str(x.name)
     else:
         arr = float_array(x, f"quat{where}", 4)
-        c.up, c.scalar_first = parse_up("y" if up is None else up), parse_flag(scalar_first)
-        c.facing = parse_direction("x" if facing is None else facing, "facing")
-        c.lateral = parse_direction("z" if lateral is None else lateral, "lateral")
+        u, sf = parse_up("y" if up is None else up), parse_flag(scalar_first)
+        f = parse_direction("x" if facing is None else facing, "facing")
+        lat = parse_direction("z" if lateral is None else lateral, "lateral")
+        name = ""
     if arr.ndim > 2:
         raise ValueError(
             f"Expected `quat{where}` to have shape (T, 4) (one clip), got {arr.shape}; "
@@ -266,20 +290,20 @@ def _clip(x: Any, where: str, up: Any, scalar_first: bool, facing: Any, lateral:
         )
     if arr.size == 0:
         raise ValueError(f"`quat{where}` is empty: a clip needs at least one frame.")
-    c.flat = np.ascontiguousarray(arr).reshape(-1)
-    c.frames = c.flat.size // 4
-    return c
+    return Clip(np.ascontiguousarray(arr).reshape(-1), u, sf, f, lat, name)
 
 
-def _clips(quat, up, scalar_first, facing, lateral) -> Tuple[bool, List[_Clip]]:
+def _clips(
+    quat: Any, up: Optional[str], scalar_first: Any, facing: Any, lateral: Any
+) -> Tuple[bool, List[Clip]]:
     if up is not None:
         up = parse_up(up)  # checked once, even when every clip is a Motion
     scalar_first = parse_flag(scalar_first)
     if _is_clip_list(quat):
         return True, [
-            _clip(q, f"[{i}]", up, scalar_first, facing, lateral) for i, q in enumerate(quat)
+            clip_of(q, f"[{i}]", up, scalar_first, facing, lateral) for i, q in enumerate(quat)
         ]
-    return False, [_clip(quat, "", up, scalar_first, facing, lateral)]
+    return False, [clip_of(quat, "", up, scalar_first, facing, lateral)]
 
 
 def _raise_clip_error(err: BaseException, where: str) -> None:
@@ -294,15 +318,15 @@ def _raise_clip_error(err: BaseException, where: str) -> None:
 
 
 def _search(
-    clips: List[_Clip],
+    clips: List[Clip],
     listed: bool,
     method: str,
     samples: int,
     min_clearance: float,
     accel: str,
-) -> List[List["_core.SearchResult"]]:
+) -> List[List[_core.SearchResult]]:
     """Runs the Rust search, one call per group of clips sharing their conventions."""
-    groups: Dict[tuple, List[int]] = {}
+    groups: Dict[Tuple[str, bool, Vector3, Vector3], List[int]] = {}
     for i, c in enumerate(clips):
         groups.setdefault((c.up, c.scalar_first, c.facing, c.lateral), []).append(i)
     out: List[Any] = [None] * len(clips)
@@ -327,7 +351,7 @@ def _search(
 
 
 def _direction_of(
-    res: "_core.SearchResult", method: str, clip: _Clip, samples: Optional[int]
+    res: _core.SearchResult, method: str, clip: Clip, samples: Optional[int]
 ) -> MotionDirection:
     direction = np.array(res.direction, dtype=np.float64)
     direction.setflags(write=False)
@@ -454,7 +478,7 @@ def _motion_direction(
     method: str,
     samples: int,
     min_clearance: float,
-    up: str,
+    up: Optional[str],
     scalar_first: bool,
     facing: Any,
     lateral: Any,
