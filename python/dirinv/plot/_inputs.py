@@ -1,10 +1,11 @@
 """What the plots are given: one clip's root orientations, its directions and thresholds.
 
-:class:`Clip` reads a Motion or bare quaternions through :func:`dirinv.motion.quat_source`
-(so ``up=None`` means "y" for arrays and the Motion's own for a Motion, and a contradicting
-``up`` raises). Directions are resolved by :func:`dirinv._direction.resolve_direction`, the
-one resolver of dirinv; the plots add one default of their own: for bare quaternions
-"facing" is +X and "lateral" is +Z (the rig axes a Motion has by default).
+:class:`Clip` reads a Motion or bare quaternions through :func:`dirinv.search.clip_of`,
+the search's own clip (``up=None`` means "y" for arrays and the Motion's own for a Motion;
+a contradicting ``up`` raises), and adds what plots need: unit float64 rows, frame times.
+Directions are resolved by :func:`dirinv._direction.resolve_direction`, the one resolver of
+dirinv; the plots add one default of their own: for bare quaternions "facing" is +X and
+"lateral" is +Z, the clip's rig axes (a Motion's defaults).
 
 Examples
 --------
@@ -26,17 +27,14 @@ from typing import Any, List, Mapping, Optional, Sequence, Tuple
 import numpy as np
 from numpy.typing import NDArray
 
-from .._conventions import AXES, to_xyzw
+from .._conventions import to_xyzw
 from .._direction import RIG_AXES, parse_direction_spec, resolve_direction
 from .._quat import up_in_root
 from .._yaw import clearance
-from ..motion import quat_source
-from ..search import MotionDirection
+from ..motion import Motion
+from ..search import MotionDirection, clip_of
 
 FloatArray = NDArray[np.float64]
-
-# The rig axes of bare quaternions (a Motion's defaults).
-_ARRAY_RIG = {"facing": AXES["x"], "lateral": AXES["z"]}
 
 
 class Clip:
@@ -50,22 +48,18 @@ class Clip:
         frame_time: Optional[float] = None,
         name: Optional[str] = None,
     ) -> None:
-        q, self.up, sf, self.motion = quat_source(source, up, scalar_first)
+        base = clip_of(source, "", up, scalar_first)  # conventions and rig axes, checked
+        self.motion = source if isinstance(source, Motion) else None
+        self.up, self.facing, self.lateral = base.up, base.facing, base.lateral
+        self.name = name if name is not None else base.name
         ft: Optional[float] = frame_time
-        if self.motion is not None:
-            self.facing = tuple(float(c) for c in self.motion.facing)
-            self.lateral = tuple(float(c) for c in self.motion.lateral)
-            if ft is None:
-                ft = self.motion.frame_time
-            self.name = name if name is not None else (self.motion.name or "")
-        else:
-            self.facing, self.lateral = _ARRAY_RIG["facing"], _ARRAY_RIG["lateral"]
-            self.name = name or ""
+        if ft is None and self.motion is not None:
+            ft = self.motion.frame_time
+        q = np.asarray(source.root_quat if self.motion is not None else source)
+        sf = base.scalar_first
         q = np.asarray(to_xyzw(q, sf), dtype=np.float64)
         if q.ndim != 2:
             raise ValueError(f"Expected `quat` to have shape (T, 4) (one clip), got {q.shape}.")
-        if q.shape[0] == 0:
-            raise ValueError("`quat` is empty: a clip needs at least one frame.")
         if not np.all(np.isfinite(q)):
             bad = int(np.nonzero(~np.all(np.isfinite(q), axis=1))[0][0])
             raise ValueError(f"quat[{bad}] is not finite (NaN or infinity).")
@@ -109,7 +103,7 @@ def resolve(spec: Any, clip: Clip, what: str) -> FloatArray:
     if source is None:
         key = parse_direction_spec(spec, what)
         if isinstance(key, str) and key in RIG_AXES:
-            return np.array(_ARRAY_RIG[key])
+            return np.array(clip.facing if key == "facing" else clip.lateral)
         source = clip.quat
     return np.array(resolve_direction(spec, source, up=clip.up, what=what))
 
