@@ -2,11 +2,18 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 
-DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
+#: The source tree (README.md lives there). ``DIRINV_REPO`` overrides it, for a run of the
+#: tests copied out of the tree against an installed wheel (``make test-wheel``).
+REPO = Path(os.environ.get("DIRINV_REPO") or Path(__file__).resolve().parents[1])
+#: The real motion capture: ``$DIRINV_SHARED/data``, by default ``../shared/data`` beside the
+#: repository. Tests that need it skip cleanly when it is absent.
+SHARED = Path(os.environ.get("DIRINV_SHARED") or REPO / ".." / "shared")
+DATA = SHARED / "data"
 DEEPMIMIC = DATA / "deepmimic"
 
 #: Named root axes, negative ones included.

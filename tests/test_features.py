@@ -14,15 +14,12 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import DEEPMIMIC
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import dirinv
 from dirinv import Motion
-
-DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
-DEEPMIMIC = DATA / "deepmimic"
-
 
 # ----------------------------------------------------------------------------- helpers
 

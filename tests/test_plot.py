@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import DEEPMIMIC
 
 import dirinv
 
@@ -15,10 +16,6 @@ pytest.importorskip("matplotlib")
 import matplotlib.image as mpimg  # noqa: E402
 
 import dirinv.plot as dplot  # noqa: E402
-
-DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
-DEEPMIMIC = DATA / "deepmimic"
-
 
 # ----------------------------------------------------------------------------- data
 

@@ -10,16 +10,15 @@ from __future__ import annotations
 
 import re
 import warnings
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import DATA
 
 import dirinv
 from dirinv import Motion, MotionFileError, read_bvh, read_deepmimic, read_motion
 from dirinv.io import infer_facing
 
-DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
 BVH_DIR = DATA / "bvh"
 BVH_FILES = sorted(BVH_DIR.glob("*.bvh")) if BVH_DIR.is_dir() else []
 DM_DIR = DATA / "deepmimic"

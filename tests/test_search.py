@@ -7,15 +7,15 @@ import json
 import math
 import threading
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import DEEPMIMIC
 
 import dirinv
 from dirinv import reference as ref
 
-DATA = Path(__file__).parents[1] / ".." / "shared" / "data" / "deepmimic"
+DATA = DEEPMIMIC
 NAMES = ["walk", "run", "jump", "backflip", "crawl", "getup_faceup"]
 DEG = math.pi / 180.0
 

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import REPO
 
 import dirinv
 from dirinv import cli
@@ -74,7 +75,7 @@ def test_table_has_no_trailing_spaces(capsys):
 
 
 def test_readme_sample_output_matches_the_command(capsys):
-    readme = Path(__file__).parents[1] / "README.md"
+    readme = REPO / "README.md"
     text = readme.read_text()
     block = re.search(r"```text\n\$ dirinv analyze[^\n]*\n(.*?)```", text, re.S)
     assert block, "README lost its `dirinv analyze` sample output"

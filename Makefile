@@ -1,0 +1,89 @@
+# The team's verbs. CI (.ci/run) calls these; CONTRIBUTING.md says when to use which.
+# Each recipe runs as one bash script that stops at the first failing command.
+
+SHELL := bash
+.SHELLFLAGS := -euo pipefail -c
+.ONESHELL:
+.DEFAULT_GOAL := help
+
+PYTHON ?= python
+DIST ?= dist
+# The real motion capture the tests read; by default ../shared beside the repository.
+DIRINV_SHARED ?= $(abspath $(CURDIR)/../shared)
+
+.PHONY: help build-dev test test-rust lint fmt typecheck bench wheel sdist test-wheel test-sdist
+
+help: ## list the verbs
+	@grep -E '^[a-z][a-z-]*:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
+
+build-dev: ## editable install of dirinv with the test and build tools, into the current env
+	$(PYTHON) -m pip install -e ".[dev]"
+
+test: ## the README's test command (after an install: make build-dev)
+	$(PYTHON) -m pytest -q
+
+test-rust: ## the Rust core's own tests
+	cargo test -p dirinv-core
+
+lint: ## rustfmt check, clippy with warnings as errors, ruff
+	cargo fmt --all -- --check
+	cargo clippy --workspace --all-targets -- -D warnings
+	ruff check python tests benches
+
+fmt: ## format the Rust code (Python is not auto-formatted; `ruff check --fix` sorts imports)
+	cargo fmt --all
+
+typecheck: ## mypy --strict on the package, and the _core.pyi stub against the compiled module
+	$(PYTHON) -m mypy --strict python/dirinv
+	$(PYTHON) -m mypy.stubtest dirinv._core
+
+bench: ## the full benchmark harness (about 2 minutes)
+	$(PYTHON) benches/bench.py
+
+wheel: ## release wheel into dist/ (old dirinv wheels there are removed first)
+	rm -f $(DIST)/dirinv-*.whl
+	maturin build --release -o $(DIST)
+
+sdist: ## source distribution into dist/
+	rm -f $(DIST)/dirinv-*.tar.gz
+	maturin sdist -o $(DIST)
+
+test-wheel: wheel ## install the wheel in a fresh venv and run a copy of tests/ outside the tree
+	tmp=$$(mktemp -d "$${TMPDIR:-/tmp}/dirinv-test-wheel.XXXXXX")
+	trap 'rm -rf "$$tmp"' EXIT
+	wheels=($(DIST)/dirinv-*.whl)
+	[ $${#wheels[@]} -eq 1 ] || { echo "expected one wheel in $(DIST)/, found: $${wheels[*]}"; exit 1; }
+	wheel=$$(realpath "$${wheels[0]}")
+	echo "wheel: $$(basename "$$wheel")"
+	$(PYTHON) -m venv "$$tmp/venv"
+	py="$$tmp/venv/bin/python"
+	"$$py" -m pip install --quiet --disable-pip-version-check "dirinv[test] @ file://$$wheel"
+	cp -r tests "$$tmp/tests"
+	cd "$$tmp"
+	unset PYTHONPATH
+	# dirinv must come from the venv's site-packages, never from the source tree.
+	"$$py" - <<-'EOF'
+		import sysconfig, dirinv
+		site = sysconfig.get_paths()["platlib"]
+		print("dirinv", dirinv.__version__, "from", dirinv.__file__)
+		assert dirinv.__file__.startswith(site + "/"), f"dirinv not imported from {site}"
+	EOF
+	DIRINV_SHARED="$(DIRINV_SHARED)" DIRINV_REPO="$(CURDIR)" \
+		"$$py" -m pytest -q -ra -p no:cacheprovider tests
+
+test-sdist: sdist ## the sdist holds the sources, and a wheel builds from it
+	sdists=($(DIST)/dirinv-*.tar.gz)
+	[ $${#sdists[@]} -eq 1 ] || { echo "expected one sdist in $(DIST)/, found: $${sdists[*]}"; exit 1; }
+	sdist="$${sdists[0]}"
+	echo "sdist: $$(basename "$$sdist")"
+	files=$$(tar tzf "$$sdist")
+	for f in Cargo.toml Cargo.lock pyproject.toml README.md rust/core/Cargo.toml \
+		rust/python/Cargo.toml python/dirinv/__init__.py python/dirinv/_core.pyi; do
+		grep -qx "[^/]*/$$f" <<<"$$files" || { echo "$$sdist lacks $$f"; exit 1; }
+	done
+	tmp=$$(mktemp -d "$${TMPDIR:-/tmp}/dirinv-test-sdist.XXXXXX")
+	trap 'rm -rf "$$tmp"' EXIT
+	# Build in the repository's target dir so that the dependencies compiled for `wheel` are reused.
+	CARGO_TARGET_DIR="$(CURDIR)/target" $(PYTHON) -m pip wheel --quiet --no-deps \
+		--disable-pip-version-check -w "$$tmp" "$$sdist"
+	ls "$$tmp"/dirinv-*.whl
