@@ -21,12 +21,15 @@ Throughput is the file's size in MB (1e6 bytes) over the best time of a few repe
 from __future__ import annotations
 
 import argparse
+import os
 import time
 import warnings
 from pathlib import Path
 from typing import Callable, Dict, List
 
-DATA = Path(__file__).parents[1] / ".." / "shared" / "data" / "bvh"
+# The real motion capture, as in tests/helpers.py: $DIRINV_SHARED/data, else ../shared/data.
+SHARED = Path(os.environ.get("DIRINV_SHARED") or Path(__file__).parents[1] / ".." / "shared")
+DATA = SHARED / "data" / "bvh"
 
 
 def _best(fn: Callable[[], object], repeats: int) -> float:
