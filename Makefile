@@ -34,8 +34,11 @@ fmt: ## format the Rust code (Python is not auto-formatted; `ruff check --fix` s
 	cargo fmt --all
 
 typecheck: ## mypy --strict on the package, and the _core.pyi stub against the compiled module
-	$(PYTHON) -m mypy --strict python/dirinv
-	$(PYTHON) -m mypy.stubtest dirinv._core
+	# Both always run, so one CI log shows every type error; either one failing fails the verb.
+	status=0
+	$(PYTHON) -m mypy --strict python/dirinv || status=1
+	$(PYTHON) -m mypy.stubtest dirinv._core || status=1
+	exit $$status
 
 bench: ## the full benchmark harness (about 2 minutes)
 	$(PYTHON) benches/bench.py
@@ -71,7 +74,7 @@ test-wheel: wheel ## install the wheel in a fresh venv and run a copy of tests/ 
 	DIRINV_SHARED="$(DIRINV_SHARED)" DIRINV_REPO="$(CURDIR)" \
 		"$$py" -m pytest -q -ra -p no:cacheprovider tests
 
-test-sdist: sdist ## the sdist holds the sources, and a wheel builds from it
+test-sdist: sdist wheel ## the sdist holds the sources; a wheel built from it matches the tree's
 	sdists=($(DIST)/dirinv-*.tar.gz)
 	[ $${#sdists[@]} -eq 1 ] || { echo "expected one sdist in $(DIST)/, found: $${sdists[*]}"; exit 1; }
 	sdist="$${sdists[0]}"
@@ -83,7 +86,15 @@ test-sdist: sdist ## the sdist holds the sources, and a wheel builds from it
 	done
 	tmp=$$(mktemp -d "$${TMPDIR:-/tmp}/dirinv-test-sdist.XXXXXX")
 	trap 'rm -rf "$$tmp"' EXIT
-	# Build in the repository's target dir so that the dependencies compiled for `wheel` are reused.
-	CARGO_TARGET_DIR="$(CURDIR)/target" $(PYTHON) -m pip wheel --quiet --no-deps \
+	# A cold build of the unpacked sdist in its own target dir (about a minute): a shared
+	# target dir could reuse objects compiled from the repository's sources.
+	env -u CARGO_TARGET_DIR $(PYTHON) -m pip wheel --quiet --no-deps \
 		--disable-pip-version-check -w "$$tmp" "$$sdist"
-	ls "$$tmp"/dirinv-*.whl
+	# The wheel built from the sdist holds the same package files as the one from the tree.
+	$(PYTHON) - "$$tmp"/dirinv-*.whl $(DIST)/dirinv-*.whl <<-'EOF'
+		import sys, zipfile
+		names = [set(zipfile.ZipFile(w).namelist()) for w in sys.argv[1:]]
+		from_sdist, from_tree = ({n for n in s if ".dist-info/" not in n} for s in names)
+		print(sys.argv[1].rsplit("/", 1)[-1], "built from the sdist:", len(from_sdist), "files")
+		assert from_sdist == from_tree, f"differ: {sorted(from_sdist ^ from_tree)}"
+	EOF
