@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -9,12 +10,18 @@ import pytest
 
 import dirinv
 
-DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
+#: The source tree (README.md lives there). ``DIRINV_REPO`` overrides it, for a run of the
+#: tests copied out of the tree against an installed wheel (``make test-wheel``).
+REPO = Path(os.environ.get("DIRINV_REPO") or Path(__file__).resolve().parents[1])
+#: The real motion capture: ``$DIRINV_SHARED/data``, by default ``../shared/data`` beside the
+#: repository. Tests that need it skip cleanly when it is absent.
+SHARED = Path(os.environ.get("DIRINV_SHARED") or REPO / ".." / "shared")
+DATA = SHARED / "data"
 DEEPMIMIC = DATA / "deepmimic"
 BVH_DIR = DATA / "bvh"
 BVH_FILES = sorted(BVH_DIR.glob("*.bvh")) if BVH_DIR.is_dir() else []
 
-needs_bvh = pytest.mark.skipif(not BVH_FILES, reason="../shared/data/bvh is absent")
+needs_bvh = pytest.mark.shared("bvh")
 #: Parametrises a test's ``path`` over the shared BVH files (one skipped case without them).
 bvh_files = pytest.mark.parametrize(
     "path", BVH_FILES or [pytest.param(None, marks=needs_bvh)], ids=lambda p: getattr(p, "stem", "")

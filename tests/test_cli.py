@@ -12,12 +12,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import DATA, REPO
 
 import dirinv
 from dirinv import cli
 
-DATA = Path(__file__).parents[1] / ".." / "shared" / "data"
-needs_data = pytest.mark.skipif(not DATA.is_dir(), reason="../shared/data is absent")
 SAMPLE = dirinv.samples()[0]
 
 
@@ -34,7 +33,7 @@ def test_help_explains_the_conventions():
         assert word in res.stdout
 
 
-@needs_data
+@pytest.mark.shared
 def test_analyze_every_shared_clip_as_json():
     res = _run("analyze", str(DATA), "--json")
     assert res.returncode == 0, res.stderr
@@ -55,7 +54,7 @@ def test_analyze_every_shared_clip_as_json():
         assert r["exact"]["clearance_deg"] >= r["auto"]["clearance_deg"] - 1e-9
 
 
-@needs_data
+@pytest.mark.shared
 def test_features_one_corrupt_file_among_good_ones(tmp_path):
     src = tmp_path / "in"
     src.mkdir()
@@ -78,7 +77,7 @@ def test_features_one_corrupt_file_among_good_ones(tmp_path):
     assert np.all(np.isfinite(f["joint_pos"]))
 
 
-@needs_data
+@pytest.mark.shared
 def test_features_explicit_exact_direction_and_dif(tmp_path):
     clip = DATA / "deepmimic" / "humanoid3d_backflip.txt"
     for extra, kind in ((["--direction", "exact"], "dim"), (["--direction", "x"], "dif")):
@@ -92,7 +91,7 @@ def test_features_explicit_exact_direction_and_dif(tmp_path):
     assert np.allclose(dim.direction, exact.direction)
 
 
-@needs_data
+@pytest.mark.shared
 def test_analyze_plot_writes_three_pngs(tmp_path):
     clip = DATA / "deepmimic" / "humanoid3d_backflip.txt"
     res = _run("analyze", str(clip), "--plot", str(tmp_path), "--json")
@@ -159,7 +158,7 @@ def test_motion_axis_names_and_search_results_as_direction():
 
 def test_readme_python_example_runs_as_written_from_any_folder(tmp_path, monkeypatch):
     """The README's Python example, exactly as printed, from a folder with nothing beside it."""
-    readme = (Path(__file__).parents[1] / "README.md").read_text(encoding="utf-8")
+    readme = (REPO / "README.md").read_text(encoding="utf-8")
     start = readme.index("```python\n") + len("```python\n")
     code = readme[start : readme.index("```", start)]
     monkeypatch.chdir(tmp_path)
@@ -262,7 +261,7 @@ def test_table_has_no_trailing_spaces(capsys):
 
 
 def test_readme_sample_output_matches_the_command(capsys):
-    readme = Path(__file__).parents[1] / "README.md"
+    readme = REPO / "README.md"
     text = readme.read_text()
     block = re.search(r"```text\n\$ dirinv analyze[^\n]*\n(.*?)```", text, re.S)
     assert block, "README lost its `dirinv analyze` sample output"

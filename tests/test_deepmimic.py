@@ -33,7 +33,7 @@ import dirinv
 from dirinv import MotionFileError, _core, read_deepmimic, read_motion
 
 CLIPS = deepmimic_clips()
-needs_clips = pytest.mark.skipif(not CLIPS, reason=f"no DeepMimic clips in {DEEPMIMIC}")
+needs_clips = pytest.mark.shared("deepmimic")
 
 
 def _root_quats(path) -> np.ndarray:
