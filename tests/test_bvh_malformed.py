@@ -170,3 +170,13 @@ def test_mutated_files_never_panic(walk_text):
             outcomes["error"] += 1
         assert _core.deepmimic_frames(bytes(b)) is None
     assert outcomes["error"] > 100
+
+
+def test_bvh_without_channels_and_huge_frame_count_is_an_error():
+    s = (
+        b"HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 0\n}\nMOTION\n"
+        b"Frames: 1000000000\nFrame Time: 0.1\n"
+    )
+    with pytest.raises(_core.BvhParseError, match="too large") as e:
+        _core.parse_bvh(s)
+    assert e.value.args[1] == 8

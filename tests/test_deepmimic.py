@@ -221,3 +221,17 @@ def test_deepmimic_errors_name_file_and_line(tmp_path):
         read_deepmimic(p)
     with pytest.raises(MotionFileError, match="character file, not a motion"):
         read_deepmimic(dirinv.sample_path("character"))
+
+
+def test_deepmimic_fast_path_takes_only_the_top_level_frames_key():
+    # The first `"Frames":` anywhere used to be taken, even inside a nested object.
+    arr = _core.deepmimic_frames(b'{"Info": {"Frames": [[9, 9]]}, "Frames": [[1, 2]]}')
+    assert arr.tolist() == [[1.0, 2.0]]
+    # Not JSON (repeated key, truncated, non-JSON numbers): the JSON route decides.
+    for bad in (
+        b'{"Frames": [[9]], "Frames": [[1]]}',
+        b'{"Frames": [[1, 2]]',
+        b'{"Frames": [[.5, +1]]}',
+        b'{"Frames": [[007]]}',
+    ):
+        assert _core.deepmimic_frames(bad) is None, bad

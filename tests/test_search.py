@@ -13,6 +13,7 @@ import pytest
 from helpers import DEEPMIMIC
 
 import dirinv
+from dirinv import _core
 from dirinv import reference as ref
 
 DATA = DEEPMIMIC
@@ -440,3 +441,37 @@ def test_min_clearance_in_degrees_is_caught():
         dirinv.motion_direction(q, method="auto", min_clearance=30)
     with pytest.raises(ValueError, match=r"`min_clearance` must be an angle in \[0, pi/2\]"):
         dirinv.clearance_report(q, min_clearance=-0.1)
+
+
+def test_fibonacci_sphere_huge_n_is_memory_error_not_panic():
+    with pytest.raises(MemoryError, match="too large"):
+        _core.fibonacci_sphere(2**62)
+
+
+def test_grid_huge_samples_is_value_error_not_panic():
+    q = np.array([0.0, 0.0, 0.0, 1.0])
+    (res,) = _core.search_clips([q], "y", False, "grid", 2**62, [1.0, 0, 0], [0, 0, 1.0], 0.1)
+    assert isinstance(res, ValueError) and "at most" in str(res)
+    with pytest.raises(ValueError, match="at most"):
+        dirinv.motion_direction(q[None], method="grid", samples=2**62)
+
+
+def _quat_with_up_points(p):
+    """Quaternions (x, y, z, w) whose g^{-1}(+Y) are the rows of `p` (Y-up)."""
+    p = p / np.linalg.norm(p, axis=1, keepdims=True)
+    c = np.cross(p, [0.0, 1.0, 0.0])
+    q = np.concatenate([c, 1.0 + p[:, 1:2]], axis=1)
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def test_exact_not_fooled_by_near_duplicate_frames():
+    # A few distinct poses, each repeated with 1e-12 jitter: `exact` returned clearance
+    # ~1e-12 (a sliver facet of the hull) where the grid finds about 1 rad.
+    rng = np.random.default_rng(3)
+    for k in (2, 3, 4, 5):
+        base = rng.normal(size=(k, 3))
+        p = base[rng.integers(0, k, 400)] + 1e-12 * rng.normal(size=(400, 3))
+        q = _quat_with_up_points(p)
+        ex = dirinv.motion_direction(q, method="exact")
+        gr = dirinv.motion_direction(q, method="grid", samples=2048)
+        assert ex.clearance >= gr.clearance - 1e-9, (k, ex, gr)

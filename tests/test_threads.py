@@ -19,6 +19,7 @@ import pytest
 from helpers import random_quats
 
 import dirinv
+from dirinv import _core
 
 
 @pytest.fixture
@@ -240,3 +241,27 @@ def test_absurd_thread_counts_are_refused(restore_threads):
         dirinv.set_num_threads(10**6)
     with pytest.raises(OverflowError):
         dirinv.set_num_threads(-1)
+
+
+def test_search_on_array_written_by_another_thread_is_not_a_panic():
+    # rust-numpy's `extract` panics when the array is borrowed for writing elsewhere.
+    n = 1 << 19
+    q = np.tile(np.array([0, 0, 0, 1.0]), n)
+    out = np.zeros(n)
+    seen = set()
+
+    def writer():
+        for _ in range(4):
+            _core.yaw_angle(q, [1.0, 0, 0], "y", False, out)
+
+    t = threading.Thread(target=writer)
+    t.start()
+    while t.is_alive():
+        try:
+            _core.search_clips([out], "y", False, "score", 64, [1.0, 0, 0], [0, 0, 1.0], 0.1)
+            seen.add("ran")
+        except ValueError as e:
+            assert "already borrowed" in str(e)
+            seen.add("busy")
+    t.join()
+    assert seen
