@@ -137,7 +137,7 @@ def frames_inputs(
     q: np.ndarray, v: np.ndarray, dtype: np.dtype
 ) -> Tuple[np.ndarray, np.ndarray, int, Shape, Shape]:
     qb, vb = q.shape[:-1], v.shape[:-1]
-    if len(qb) >= 2 and qb[-1] == 1 and qb[-2] != 1 and qb[:-1] == vb[:-1]:
+    if len(qb) >= 2 and qb[-1] == 1 and qb[:-1] == vb[:-1]:
         # Fast path of the common case, quat (..., T, 1, 4) with vectors (..., T, J, 3): the
         # plan below gives prefix (..., T) and k = J for it.
         qq = np.ascontiguousarray(q.reshape(qb[:-1] + (4,)), dtype=dtype)
