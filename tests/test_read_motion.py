@@ -91,7 +91,8 @@ def test_a_new_format_joins_the_registry(tmp_path, monkeypatch):
         read_motion(tmp_path / "d.npz")
     # And the error for an unknown format lists it.
     (tmp_path / "x.dat").write_text("?")
-    with pytest.raises(MotionFileError, match=r"expected BVH, DeepMimic JSON, a dirinv .npz or my"):
+    expected = r"expected BVH, DeepMimic JSON, a dirinv .npz, AMASS .npz or my"
+    with pytest.raises(MotionFileError, match=expected):
         read_motion(tmp_path / "x.dat")
 
 

@@ -28,11 +28,13 @@ from ._yaw import (
     yaw_angle,
     yaw_quat,
 )
-from .io import MotionFileError, read_bvh, read_deepmimic, read_motion
+from .io import MotionFileError, read_amass, read_bvh, read_deepmimic, read_motion
 from .motion import Motion
 from .rotations import (
+    axis_angle_to_quat,
     matrix_to_quat,
     matrix_to_sixd,
+    quat_to_axis_angle,
     quat_to_matrix,
     quat_to_sixd,
     sign_continuous,
@@ -59,6 +61,7 @@ def __getattr__(name: str) -> Any:
 
 
 __all__ = [
+    "axis_angle_to_quat",
     "canonicalize",
     "canonicalize_with_vectors",
     "clearance",
@@ -75,10 +78,12 @@ __all__ = [
     "motion_direction",
     "MotionDirection",
     "multiply",
+    "quat_to_axis_angle",
     "quat_to_matrix",
     "quat_to_sixd",
     "reconstruct",
     "Reconstruction",
+    "read_amass",
     "read_bvh",
     "read_deepmimic",
     "read_motion",

@@ -27,6 +27,7 @@ import math
 import os
 import sys
 import time
+import zipfile
 from pathlib import Path
 from typing import Any, Dict, Iterable, List, Optional, Sequence
 
@@ -38,10 +39,11 @@ from ._features import features
 from ._samples import samples
 from ._yaw import clearance
 from .io import read_motion
+from .io.amass import is_amass_npz
 from .motion import Motion
 from .search import motion_direction
 
-MOTION_SUFFIXES = (".bvh", ".txt", ".json")
+MOTION_SUFFIXES = (".bvh", ".txt", ".json", ".npz")
 
 
 # ----------------------------------------------------------------------------- files
@@ -59,11 +61,23 @@ def _is_character_file(path: Path) -> bool:
     return '"Skeleton"' in head and '"Frames"' not in head
 
 
+def _is_motion_npz(path: Path) -> bool:
+    """AMASS clips and saved Motions; not feature files, nor AMASS's ``shape.npz``."""
+    if is_amass_npz(path):
+        return True
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            return "format" in z.files and str(z["format"]).startswith("dirinv.Motion/")
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        return False
+
+
 def collect_paths(paths: Sequence[Path]) -> List[Path]:
     """Files given, plus motion files found (recursively, sorted) in folders given.
 
-    Folders contribute ``.bvh`` files and DeepMimic ``.txt``/``.json`` clips (character files
-    are skipped); files named explicitly are always kept, so a bad one is reported.
+    Folders contribute ``.bvh`` files, DeepMimic ``.txt``/``.json`` clips (character files
+    are skipped) and ``.npz`` files that are AMASS clips or saved Motions (feature files are
+    skipped); files named explicitly are always kept, so a bad one is reported.
     """
     out: List[Path] = []
     for p in paths:
@@ -77,6 +91,7 @@ def collect_paths(paths: Sequence[Path]) -> List[Path]:
                 and not q.name.upper().startswith("LICENSE")
                 and q.name.upper() != "README.TXT"
                 and not _is_character_file(q)
+                and (q.suffix.lower() != ".npz" or _is_motion_npz(q))
             )
             out.extend(found)
         else:

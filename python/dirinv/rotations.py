@@ -7,7 +7,9 @@ CVPR 2019). Every function keeps the input's dtype (float32 or float64; other nu
 float64), works on any batch shape and names the first bad row of an invalid input.
 
 Conversions, named ``<from>_to_<to>``: :func:`quat_to_matrix`, :func:`matrix_to_quat`,
-:func:`quat_to_sixd`, :func:`sixd_to_quat`, :func:`matrix_to_sixd`, :func:`sixd_to_matrix`.
+:func:`quat_to_sixd`, :func:`sixd_to_quat`, :func:`matrix_to_sixd`, :func:`sixd_to_matrix`,
+:func:`axis_angle_to_quat`, :func:`quat_to_axis_angle` (rotation vectors: the axis scaled
+by the angle in radians, as SMPL and AMASS store poses).
 Quaternions coming out are unit with ``w >= 0``; 6D vectors going in need not be orthonormal
 (Gram-Schmidt, as for a network's prediction).
 
@@ -26,8 +28,10 @@ from numpy.typing import ArrayLike, NDArray
 from ._conventions import float_array, from_xyzw, to_xyzw
 
 __all__ = [
+    "axis_angle_to_quat",
     "matrix_to_quat",
     "matrix_to_sixd",
+    "quat_to_axis_angle",
     "quat_to_matrix",
     "quat_to_sixd",
     "sign_continuous",
@@ -108,7 +112,8 @@ def sign_continuous(quat: Any, axis: int = 0, *, scalar_first: bool = False) -> 
     ax = axis % nb
     qm = np.moveaxis(q, ax, 0)
     if qm.shape[0] == 0:
-        return q.copy()
+        empty: FloatArray = q.copy()
+        return empty
     w = qm[0, ..., 0 if scalar_first else 3]
     first = np.where(w < 0, -1, 1).astype(np.int8)
     steps = np.where(np.einsum("...i,...i->...", qm[1:], qm[:-1]) < 0, -1, 1).astype(np.int8)
@@ -373,3 +378,95 @@ def sixd_to_quat(sixd: Any, *, scalar_first: bool = False) -> FloatArray:
     True
     """
     return matrix_to_quat(sixd_to_matrix(sixd), scalar_first=scalar_first)
+
+
+def axis_angle_to_quat(axis_angle: Any, *, scalar_first: bool = False) -> FloatArray:
+    """Unit quaternions of rotation vectors (axis times angle in radians; SMPL/AMASS poses).
+
+    ``v = theta * n`` (``n`` unit) becomes ``(sin(theta / 2) n, cos(theta / 2))``, with the
+    factor ``sin(theta / 2) / theta`` taken through ``np.sinc`` so that tiny and zero vectors
+    are exact (the zero vector is the identity). No epsilon is added to the angle.
+
+    Parameters
+    ----------
+    axis_angle : array_like, shape (..., 3)
+        Rotation vectors, any batch shape.
+    scalar_first : bool
+        Layout of the result: (w, x, y, z) if True, (x, y, z, w) if False.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        Unit quaternions; dtype of ``axis_angle`` (float32 or float64). ``w`` is negative
+        for angles above pi (the vector's own hemisphere is kept, not folded).
+
+    Raises
+    ------
+    ValueError
+        Wrong trailing dimension or non-finite rows (the first is named).
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> np.round(dirinv.axis_angle_to_quat([0.0, 0.0, np.pi / 2]), 6).tolist()
+    [0.0, 0.0, 0.707107, 0.707107]
+    >>> dirinv.axis_angle_to_quat([0.0, 0.0, 0.0]).tolist()
+    [0.0, 0.0, 0.0, 1.0]
+    """
+    v: FloatArray = float_array(axis_angle, "axis_angle", 3)
+    _check_finite(v, "axis_angle")
+    theta = np.sqrt(np.einsum("...i,...i->...", v, v))
+    q = np.empty(v.shape[:-1] + (4,), dtype=v.dtype)
+    # sin(theta / 2) / theta = 0.5 * sinc(theta / (2 pi)), exact at 0.
+    q[..., :3] = v * (0.5 * np.sinc(theta / (2 * np.pi)))[..., None]
+    q[..., 3] = np.cos(theta / 2)
+    result: FloatArray = from_xyzw(q, scalar_first)
+    return result
+
+
+def quat_to_axis_angle(quat: Any, *, scalar_first: bool = False) -> FloatArray:
+    """Rotation vectors (axis times angle, angle in [0, pi]) of (normalised) quaternions.
+
+    ``q`` and ``-q`` give the same vector: the ``w >= 0`` representative is used, so the
+    angle is ``2 atan2(|xyz|, w)`` in [0, pi] (at exactly pi the axis keeps the sign of the
+    input's ``xyz``). The inverse of :func:`axis_angle_to_quat` for angles up to pi.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+    scalar_first : bool
+        Layout: (w, x, y, z) if True, (x, y, z, w) if False.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        dtype of ``quat`` (float32 or float64).
+
+    Raises
+    ------
+    ValueError
+        Wrong trailing dimension, zero-norm or non-finite rows (the first is named).
+
+    Examples
+    --------
+    >>> import numpy as np, dirinv
+    >>> z90 = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]
+    >>> np.round(dirinv.quat_to_axis_angle(z90), 6).tolist()
+    [0.0, 0.0, 1.570796]
+    >>> np.round(dirinv.quat_to_axis_angle([0.0, 0.0, -0.6, -0.8]), 6).tolist()  # -q
+    [0.0, 0.0, 1.287002]
+    """
+    q: FloatArray = to_xyzw(float_array(quat, "quat", 4), scalar_first)
+    _check_finite(q, "quat")
+    n = np.sqrt(np.einsum("...i,...i->...", q, q))
+    if (n == 0).any():
+        raise ValueError(f"quat{_first_bad(n == 0)} has zero norm.")
+    q = q * (np.where(q[..., 3] < 0, -1, 1) / n)[..., None].astype(q.dtype)
+    xyz, w = q[..., :3], q[..., 3]
+    s = np.sqrt(np.einsum("...i,...i->...", xyz, xyz))
+    theta = 2 * np.arctan2(s, w)
+    # theta / s, with its limit 2 / w (w ~ 1) where s vanishes.
+    small = s < 1e-8
+    scale = np.where(small, 2 / np.where(small, w, 1), theta / np.where(small, 1, s))
+    out: FloatArray = (xyz * scale[..., None]).astype(q.dtype) + 0.0  # no -0.0
+    return out

@@ -5,7 +5,9 @@
   unless given.
 - :func:`read_deepmimic` (:mod:`dirinv.io.deepmimic`): DeepMimic's JSON motion format with
   forward kinematics through a character file (``humanoid3d_character.txt`` by default).
-- :func:`read_motion`: any of them (and ``.npz`` files written by
+- :func:`read_amass` (:mod:`dirinv.io.amass`): AMASS ``.npz`` (SMPL-H or SMPL-X poses),
+  root-only, or the whole skeleton through a body-model file (:mod:`dirinv.io.body_model`).
+- :func:`read_motion`: any of them (AMASS root-only, and ``.npz`` files written by
   :meth:`dirinv.Motion.save`), the format picked from the file's extension or content.
 
 Every problem with a file's content raises :class:`MotionFileError` (a ``ValueError``) whose
@@ -20,6 +22,7 @@ Examples
 """
 
 from ._dispatch import read_motion
+from .amass import read_amass
 from .bvh import read_bvh
 from .deepmimic import read_deepmimic
 from .errors import MotionFileError
@@ -28,6 +31,7 @@ from .rig import infer_facing
 __all__ = [
     "MotionFileError",
     "infer_facing",
+    "read_amass",
     "read_bvh",
     "read_deepmimic",
     "read_motion",

@@ -5,8 +5,10 @@ and recognises the start of a file (``sniff``, given up to 4 KiB with a UTF-8 BO
 leading blanks removed); ``read`` turns the path and :class:`Options` into a Motion.
 To add a format, write its ``read(path, options)`` and add a :class:`Format` to
 :data:`FORMATS`. When several formats claim a suffix (two kinds of ``.npz``), the first
-whose ``sniff`` accepts the file reads it (the first claimant if none does); a file whose
-suffix nobody claims goes to the first format whose ``sniff`` accepts it.
+whose ``sniff`` (and ``probe``, given the path, for formats that share a container: an
+AMASS ``.npz`` has ``poses`` and ``trans`` arrays, a dirinv one a ``format`` key) accepts
+the file reads it (the first claimant if none does); a file whose suffix nobody claims goes
+to the first format whose ``sniff`` and ``probe`` accept it.
 """
 
 from __future__ import annotations
@@ -17,6 +19,7 @@ from pathlib import Path
 from typing import Any, Callable, List, Optional, Tuple
 
 from ..motion import Motion, PathLike
+from .amass import is_amass_npz, read_amass
 from .bvh import read_bvh
 from .deepmimic import read_deepmimic
 from .errors import MotionFileError
@@ -47,6 +50,11 @@ class Format:
     suffixes: Tuple[str, ...]  # lower case, with the dot: (".bvh",)
     sniff: Callable[[bytes], bool]  # does a file starting with these bytes have the format?
     read: Callable[[Path, Options], Motion]
+    probe: Optional[Callable[[Path], bool]] = None  # a closer look, for shared containers
+
+    def accepts(self, path: Path, head: bytes) -> bool:
+        """``sniff(head)`` and, if there is one, ``probe(path)``."""
+        return self.sniff(head) and (self.probe is None or self.probe(path))
 
 
 def _with_axes(m: Motion, opts: Options) -> Motion:
@@ -66,6 +74,19 @@ def _read_deepmimic(path: Path, opts: Options) -> Motion:
     return _with_axes(read_deepmimic(path, character=opts.character), opts)
 
 
+def _has_format(path: Path) -> bool:
+    """A zip archive with a ``format`` array: what :meth:`Motion.save` writes."""
+    try:
+        with zipfile.ZipFile(path) as zf:
+            return "format.npy" in zf.namelist()
+    except (OSError, zipfile.BadZipFile):
+        return False
+
+
+def _read_amass(path: Path, opts: Options) -> Motion:
+    return _with_axes(read_amass(path), opts)
+
+
 def _read_dirinv_npz(path: Path, opts: Options) -> Motion:
     """A file :meth:`Motion.save` wrote; every problem but a missing file is a MotionFileError."""
     try:
@@ -81,7 +102,10 @@ def _read_dirinv_npz(path: Path, opts: Options) -> Motion:
 FORMATS: List[Format] = [
     Format("BVH", (".bvh",), lambda head: head[:9].upper() == b"HIERARCHY", _read_bvh),
     Format("DeepMimic JSON", (), lambda head: head[:1] == b"{", _read_deepmimic),
-    Format("a dirinv .npz", (".npz",), lambda head: head[:2] == b"PK", _read_dirinv_npz),
+    Format(
+        "a dirinv .npz", (".npz",), lambda head: head[:2] == b"PK", _read_dirinv_npz, _has_format
+    ),
+    Format("AMASS .npz", (".npz",), lambda head: head[:2] == b"PK", _read_amass, is_amass_npz),
 ]
 
 
@@ -96,7 +120,7 @@ def _choose(path: Path) -> Format:
         return claimants[0]
     head = _head(path)
     for f in claimants or FORMATS:
-        if f.sniff(head):
+        if f.accepts(path, head):
             return f
     if claimants:
         return claimants[0]  # its reader says what is wrong with the file
@@ -114,11 +138,13 @@ def read_motion(
     character: Optional[PathLike] = None,
     end_sites: bool = True,
 ) -> Motion:
-    """Read any supported motion file: BVH, DeepMimic JSON, or a dirinv ``.npz``.
+    """Read any supported motion file: BVH, DeepMimic JSON, AMASS or a dirinv ``.npz``.
 
     The format comes from the extension (``.bvh``, ``.npz``) or, for others (DeepMimic
     uses ``.txt``), from the first non-blank characters (``HIERARCHY``, ``{`` or a zip
-    archive's ``PK``).
+    archive's ``PK``). An ``.npz`` holding ``poses`` and ``trans`` is AMASS, read root-only
+    (:func:`dirinv.read_amass` without a body model: Z-up, whatever ``up`` says); any
+    other ``.npz`` must be one :meth:`dirinv.Motion.save` wrote.
 
     Parameters
     ----------
@@ -137,9 +163,9 @@ def read_motion(
     Returns
     -------
     Motion
-        As :func:`dirinv.read_bvh`, :func:`dirinv.read_deepmimic` or
-        :meth:`dirinv.Motion.load` return it: ``local_quat`` (T, J, 4) in (x, y, z, w),
-        ``root_pos`` (T, 3), the rig's ``facing`` and ``lateral`` axes.
+        As :func:`dirinv.read_bvh`, :func:`dirinv.read_deepmimic`,
+        :func:`dirinv.read_amass` or :meth:`dirinv.Motion.load` return it: ``local_quat``
+        (T, J, 4) in (x, y, z, w), ``root_pos`` (T, 3), the rig's ``facing`` and ``lateral`` axes.
 
     Raises
     ------
