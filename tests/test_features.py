@@ -144,7 +144,8 @@ def test_auto_direction_uses_the_search(monkeypatch):
     m = synthetic_motion(14, T=20)
     f = dirinv.features(m)  # direction="auto", kind="dim"
     assert f.direction == (0.0, 0.0, 1.0)
-    assert calls[0][0] is m and calls[0][1] == "auto" and calls[0][2]["up"] == "y"
+    # up=None: the Motion's own (an explicit "y" would clash with a Z-up Motion).
+    assert calls[0][0] is m and calls[0][1] == "auto" and calls[0][2]["up"] is None
     assert np.array_equal(f["joint_pos"], dirinv.features(m, "z")["joint_pos"])
 
 

@@ -102,7 +102,7 @@ def resolve_direction(
     direction: Any,
     clip: Optional[Any] = None,
     *,
-    up: str = "y",
+    up: Optional[str] = None,
     scalar_first: bool = False,
     what: str = "direction",
 ) -> Vector3:
