@@ -9,6 +9,7 @@ by -phi and the clearance does not move at all.
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from helpers import AXES, angle_distance, rotation_distance, to_layout, yaw_about_up
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
@@ -150,3 +151,22 @@ def test_pure_yaw_is_removed():
     q = np.array([0.0, np.sin(phi / 2), 0.0, np.cos(phi / 2)])
     assert np.isclose(dirinv.yaw_angle(q), -phi)
     assert np.allclose(np.abs(dirinv.canonicalize(q)), [0, 0, 0, 1])
+
+
+@pytest.mark.parametrize("up", ["y", "z"])
+def test_invariance_a_hair_from_vertical(up):
+    """A direction whose horizontal part has a subnormal squared norm (found by hypothesis:
+    (0, 1, 6e-158)) is as invariant as any other: its heading is a unit vector to the bit."""
+    direction = (0.0, 1.0, 6e-158) if up == "y" else (0.0, 6e-158, 1.0)
+    rng = np.random.default_rng(7)
+    g = rng.normal(size=(257, 4))
+    phi = rng.uniform(-np.pi, np.pi, size=257)
+    R = yaw_about_up(phi, up)
+    q1 = reference.multiply(R, g)
+    c = reference.clearance(g, direction, up=up)
+    keep = c >= 1e-6
+    tol = 1e-11 + 64 * np.finfo(float).eps / np.sin(c)
+    d = rotation_distance(
+        dirinv.canonicalize(g, direction, up=up), dirinv.canonicalize(q1, direction, up=up)
+    )
+    assert np.all(d[keep] <= tol[keep])

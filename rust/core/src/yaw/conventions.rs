@@ -67,12 +67,16 @@ impl Direction {
             })
         })?;
         let (hx, hy) = up.heading_coords(r);
-        let h2 = hx * hx + hy * hy;
-        let head = if h2 == 0.0 {
+        // Scaled by the larger component first: a hair-from-vertical `r` has a horizontal
+        // part whose squared norm is subnormal (or zero), and a unit vector computed from it
+        // would carry only the subnormal's few bits, breaking yaw invariance by ~1e-10.
+        let m = hx.abs().max(hy.abs());
+        let head = if m == 0.0 {
             [1.0, 0.0]
         } else {
-            let i = 1.0 / h2.sqrt();
-            [hx * i, hy * i]
+            let (sx, sy) = (hx / m, hy / m);
+            let i = 1.0 / (sx * sx + sy * sy).sqrt();
+            [sx * i, sy * i]
         };
         Ok(Direction { r, head })
     }

@@ -1,3 +1,4 @@
+use super::conventions::DirT;
 use super::*;
 use core::f64::consts::PI;
 
@@ -265,5 +266,18 @@ fn streamed_outputs_equal_cached_ones() {
         );
         to_invariant(q, v, k, &d, conv, &mut small).unwrap();
         assert_eq!(&big[1 + stride * r0..1 + stride * (r0 + n)], &small[..]);
+    }
+}
+
+#[test]
+fn direction_a_hair_from_vertical_has_a_unit_heading() {
+    // hx^2 + hy^2 is subnormal here: the heading must still be a unit vector to the last bit.
+    for tiny in [6e-158, 1e-160, 1e-200, 5e-324] {
+        let d = Direction::new([0.0, 1.0, tiny], Up::Y).expect("valid direction");
+        let DirT { ax, ay, .. } = d.cast::<f64>();
+        assert!(
+            (ax * ax + ay * ay - 1.0).abs() <= 2.0 * f64::EPSILON,
+            "{tiny}: {ax} {ay}"
+        );
     }
 }
