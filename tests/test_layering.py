@@ -28,7 +28,8 @@ LAYERS = {
     4: ["search"],
     5: ["_direction"],
     6: ["_yaw"],
-    7: ["_feature_set", "_features", "_reconstruct", "io", "io.*", "plot", "plot.*"],
+    7: ["_feature_set", "_features", "_reconstruct", "io", "io.*", "plot", "plot.*",
+        "humanml3d", "humanml3d.*"],
     8: ["cli", "__main__"],
     9: ["__init__"],
 }
