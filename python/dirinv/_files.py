@@ -46,6 +46,11 @@ def atomic_savez(path: Union[str, Path], **arrays: Any) -> Path:
     return _atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
 
 
+def atomic_save_npy(path: Union[str, Path], array: Any) -> Path:
+    """``np.save`` of one array into a temporary file beside ``path``, then ``os.replace``."""
+    return _atomic_write(Path(path), lambda f: np.save(f, np.asarray(array), allow_pickle=False))
+
+
 def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
     """Write ``data`` to ``path`` via a temporary file and ``os.replace``."""
     def write(f: BinaryIO) -> None:

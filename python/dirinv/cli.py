@@ -17,6 +17,7 @@ Examples
   dirinv analyze                          # the bundled sample clips
   dirinv analyze ../shared/data --plot plots
   dirinv features clips/ --direction auto --kind dim --out features/
+  dirinv features joints/ --kind hml3d --mode legacy --out HumanML3D/
 """
 
 from __future__ import annotations
@@ -35,13 +36,34 @@ import numpy as np
 from ._core import __version__
 from ._direction import SEARCHES, parse_direction_spec
 from ._features import features
+from ._files import atomic_save_npy
 from ._samples import samples
 from ._yaw import clearance
+from .humanml3d import features as hml3d_features
+from .humanml3d import recover_joints
 from .io import read_motion
 from .motion import Motion
 from .search import motion_direction
 
 MOTION_SUFFIXES = (".bvh", ".txt", ".json")
+
+
+def _read_joints_npy(path: Path, model: Optional[Path]) -> np.ndarray:
+    """A HumanML3D ``joints/*.npy`` file: (T, 22, 3), or (T, >= 22, 3) cut to 22 as HumanML3D
+    does (``[:, :22]``); ``model`` is not needed."""
+    try:
+        arr = np.load(path, allow_pickle=False)
+    except (ValueError, EOFError):  # NumPy's message for a non-.npy file talks about pickles
+        raise ValueError(f"{path}: not a NumPy .npy array file") from None
+    if arr.ndim == 3 and arr.shape[1] > 22 and arr.shape[2] == 3:
+        arr = arr[:, :22]
+    return np.asarray(arr)
+
+
+#: Readers of ``--kind hml3d`` by file suffix: each gives a clip's (T, 22, 3) Y-up joints in
+#: SMPL order. The one hook for new inputs (AMASS ``.npz`` with ``--model``, once
+#: ``dirinv.read_amass`` lands).
+HML3D_READERS = {".npy": _read_joints_npy}
 
 
 # ----------------------------------------------------------------------------- files
@@ -59,11 +81,14 @@ def _is_character_file(path: Path) -> bool:
     return '"Skeleton"' in head and '"Frames"' not in head
 
 
-def collect_paths(paths: Sequence[Path]) -> List[Path]:
+def collect_paths(
+    paths: Sequence[Path], suffixes: Sequence[str] = MOTION_SUFFIXES
+) -> List[Path]:
     """Files given, plus motion files found (recursively, sorted) in folders given.
 
-    Folders contribute ``.bvh`` files and DeepMimic ``.txt``/``.json`` clips (character files
-    are skipped); files named explicitly are always kept, so a bad one is reported.
+    Folders contribute files with one of ``suffixes``: by default ``.bvh`` files and DeepMimic
+    ``.txt``/``.json`` clips (character files are skipped); files named explicitly are always
+    kept, so a bad one is reported.
     """
     out: List[Path] = []
     for p in paths:
@@ -72,7 +97,7 @@ def collect_paths(paths: Sequence[Path]) -> List[Path]:
                 q
                 for q in p.rglob("*")
                 if q.is_file()
-                and q.suffix.lower() in MOTION_SUFFIXES
+                and q.suffix.lower() in suffixes
                 and not q.name.startswith(".")
                 and not q.name.upper().startswith("LICENSE")
                 and q.name.upper() != "README.TXT"
@@ -271,7 +296,48 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 # ----------------------------------------------------------------------------- features
 
 
+def _hml3d_one(path: Path, args: argparse.Namespace, out_dir: Path) -> Path:
+    """One clip of ``--kind hml3d``: HumanML3D's two files, named as its own output."""
+    reader = HML3D_READERS.get(path.suffix.lower())
+    if reader is None:
+        known = ", ".join(sorted(HML3D_READERS))
+        raise ValueError(
+            f"{path}: --kind hml3d reads joint files ({known}: (T, 22, 3) Y-up positions in "
+            "SMPL order); AMASS .npz needs dirinv.read_amass, not available yet"
+        )
+    vecs = hml3d_features(reader(path, args.model), mode=args.mode or "legacy")
+    target = out_dir / "new_joint_vecs" / f"{path.stem}.npy"
+    atomic_save_npy(out_dir / "new_joints" / f"{path.stem}.npy", recover_joints(vecs))
+    return atomic_save_npy(target, vecs)
+
+
+def _features_usage_error(args: argparse.Namespace) -> Optional[str]:
+    """Flags that do not apply to ``--kind`` (a usage error before any file is read)."""
+    if args.kind == "hml3d":
+        if args.direction != "auto":
+            return (
+                "--direction does not apply to --kind hml3d (its --mode dim picks the motion "
+                "direction per clip); leave it out"
+            )
+        if args.rotation != "quat":
+            return "--rotation does not apply to --kind hml3d (its layout has 6D rotations)"
+        return None
+    if args.mode is not None:
+        return "--mode applies to --kind hml3d only"
+    if args.model is not None:
+        return "--model applies to --kind hml3d only"
+    return None
+
+
 def cmd_features(args: argparse.Namespace) -> int:
+    usage = _features_usage_error(args)
+    if usage:
+        print(f"error: {usage}", file=sys.stderr)
+        return 2
+    if args.model is not None and not args.model.is_file():
+        print(f"error: --model {args.model}: no such file", file=sys.stderr)
+        return 2
+    hml3d = args.kind == "hml3d"
     try:
         spec = parse_direction_spec(args.direction, "direction")
     except (TypeError, ValueError) as e:
@@ -280,7 +346,8 @@ def cmd_features(args: argparse.Namespace) -> int:
     # gf takes no direction and dif each rig's own facing axis (features() checks that a
     # given one equals it, per file): only what can never work is a usage error here.
     given = spec != "auto"
-    if (args.kind == "gf" and given) or (args.kind == "dif" and spec in SEARCHES and given):
+    wrong = (args.kind == "gf" and given) or (args.kind == "dif" and spec in SEARCHES and given)
+    if wrong and not hml3d:
         print(
             f"error: --direction applies to --kind dim only ('{args.kind}' uses "
             + ("each rig's facing axis" if args.kind == "dif" else "no direction")
@@ -288,7 +355,7 @@ def cmd_features(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    paths = collect_paths(args.paths)
+    paths = collect_paths(args.paths, tuple(HML3D_READERS) if hml3d else MOTION_SUFFIXES)
     if not paths:
         print("error: no motion files found", file=sys.stderr)
         return 2
@@ -300,11 +367,13 @@ def cmd_features(args: argparse.Namespace) -> int:
     written = []
     for p in paths:
         try:
-            m = _read(p, args.up)
-            m.source = str(p.resolve())  # provenance that still means something elsewhere
-            f = features(m, direction=args.direction, kind=args.kind, rotation=args.rotation)
-            target = out_dir / f"{p.stem}.npz"
-            written.append(f.save(target))
+            if hml3d:
+                written.append(_hml3d_one(p, args, out_dir))
+            else:
+                m = _read(p, args.up)
+                m.source = str(p.resolve())  # provenance that still means something elsewhere
+                f = features(m, direction=args.direction, kind=args.kind, rotation=args.rotation)
+                written.append(f.save(out_dir / f"{p.stem}.npz"))
         except Exception as e:  # noqa: BLE001
             failures += 1
             _report_failure(p, e, prog)
@@ -362,7 +431,24 @@ def build_parser() -> argparse.ArgumentParser:
         help="'auto' (default), 'exact', 'grid', 'facing', 'lateral', a root axis "
         "('x', '-z', ...) or 'x,y,z'",
     )
-    fe.add_argument("--kind", default="dim", choices=["gf", "dif", "dim"])
+    fe.add_argument(
+        "--kind",
+        default="dim",
+        choices=["gf", "dif", "dim", "hml3d"],
+        help="dirinv's feature sets, or hml3d: HumanML3D's 263-d vectors of (T, 22, 3) joint "
+        ".npy files, written as <out>/new_joint_vecs/NAME.npy and <out>/new_joints/NAME.npy",
+    )
+    fe.add_argument(
+        "--mode",
+        choices=["legacy", "dim"],
+        help="--kind hml3d: 'legacy' (default, HumanML3D's own) or 'dim' (motion direction)",
+    )
+    fe.add_argument(
+        "--model",
+        type=Path,
+        metavar="SMPLH.npz",
+        help="--kind hml3d: body model for AMASS input (reserved: AMASS input is not read yet)",
+    )
     fe.add_argument("--rotation", default="quat", choices=["quat", "6d"])
     fe.add_argument("--up", choices=["y", "z"], help="world vertical of BVH files (default y)")
     fe.set_defaults(func=cmd_features)
