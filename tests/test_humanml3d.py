@@ -231,6 +231,24 @@ def test_degenerate_bones_do_not_give_nan():
         assert np.isfinite(humanml3d.features(joints, mode=mode)).all()
 
 
+@pytest.mark.parametrize("mode", humanml3d.MODES)
+@pytest.mark.parametrize("make", [walk, cartwheel])
+def test_rust_core_matches_the_numpy_reference(mode, make):
+    joints = make()
+    rust = humanml3d._features64(joints, mode, 0.002, rust=True)
+    numpy = humanml3d._features64(joints, mode, 0.002, rust=False)
+    np.testing.assert_allclose(rust, numpy, atol=1e-10)
+
+
+def test_rust_core_errors_are_value_errors():
+    from dirinv import _core
+
+    with pytest.raises(ValueError, match="at least 2"):
+        _core.hml3d_legacy(np.zeros(66), 1, humanml3d.TARGET_LENGTHS, 0.002)
+    with pytest.raises(ValueError, match="zero length"):
+        humanml3d.features(np.zeros((3, 22, 3)))
+
+
 def test_feet_threshold_sets_the_contacts():
     joints = walk()
     assert humanml3d.features(joints, feet_threshold=0.0)[:, 259:].sum() == 0

@@ -38,6 +38,9 @@ __all__ = [
     "deepmimic_frames",
     "search_clips",
     "fibonacci_sphere",
+    "hml3d_legacy",
+    "hml3d_prepare",
+    "hml3d_assemble",
 ]
 
 __version__: str
@@ -168,3 +171,22 @@ def search_clips(
 
 def fibonacci_sphere(n: int) -> List[float]:
     """The ``n`` directions of the symmetric spherical Fibonacci lattice, flat (3 * n,)."""
+
+# --- humanml3d (flat float64 buffers; dirinv.humanml3d checks shapes and finiteness)
+def hml3d_legacy(
+    joints: npt.NDArray[np.float64],
+    frames: int,
+    lengths: npt.NDArray[np.float64],
+    feet_threshold: float,
+) -> npt.NDArray[np.float64]: ...
+def hml3d_prepare(
+    joints: npt.NDArray[np.float64], frames: int, lengths: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]: ...
+def hml3d_assemble(
+    pos: npt.NDArray[np.float64],
+    frames: int,
+    angle: float,
+    phi: npt.NDArray[np.float64],
+    feet_threshold: float,
+    fold: bool,
+) -> npt.NDArray[np.float64]: ...

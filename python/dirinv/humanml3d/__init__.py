@@ -51,9 +51,10 @@ from typing import Any
 
 import numpy as np
 
+from .. import _core
 from .._conventions import float_array
-from ._dim import dim_place
-from ._legacy import LAYOUT, WIDTH, assemble, initial_angle, legacy_yaw, prepare, rotate_y
+from ._dim import dim_place, dim_yaw
+from ._legacy import LAYOUT, WIDTH, assemble, legacy_features, prepare
 from ._recover import recover_positions
 from ._skeleton import JOINT_NAMES, NUM_JOINTS, PARENTS, TARGET_LENGTHS
 from ._stats import denormalize, normalize
@@ -85,6 +86,8 @@ def _joints(joints: Any) -> np.ndarray:
             f"`joints` has {arr.shape[0]} frame(s): HumanML3D features need at least 2 "
             "(T frames give T - 1 vectors)."
         )
+    if np.isfinite(arr).all():
+        return arr
     bad = ~np.isfinite(arr).all(axis=-1)
     if bad.any():
         t, j = np.argwhere(bad)[0]
@@ -140,15 +143,31 @@ def features(
     thr = float(feet_threshold)
     if not thr >= 0.0:
         raise ValueError(f"`feet_threshold` must be >= 0, got {feet_threshold!r}")
-    j64 = np.asarray(arr, dtype=np.float64)
-    pos = prepare(j64)
-    if mode == "legacy":
-        glob = rotate_y(np.float64(initial_angle(pos)), pos)
-        vecs = assemble(glob, legacy_yaw(glob), thr, fold=True)
-    else:
-        glob, phi, _ = dim_place(pos)
-        vecs = assemble(glob, phi, thr, fold=False)
+    vecs = _features64(np.ascontiguousarray(arr, dtype=np.float64), mode, thr, rust=True)
     return vecs.astype(arr.dtype, copy=False)
+
+
+def _features64(j64: np.ndarray, mode: str, thr: float, rust: bool) -> np.ndarray:
+    """The float64 vectors of checked joints: the Rust core (``rust``) or the NumPy reference.
+
+    legacy is one Rust call; dim prepares in Rust, finds the yaws in Python (the search and
+    ``yaw_angle`` are Rust too) and assembles in Rust.
+    """
+    t = len(j64)
+    if mode == "legacy":
+        if not rust:
+            return legacy_features(j64, thr)
+        flat = _core.hml3d_legacy(j64.reshape(-1), t, TARGET_LENGTHS, thr)
+        return flat.reshape(t - 1, WIDTH)
+    if not rust:
+        glob, phi, _ = dim_place(prepare(j64))
+        return assemble(glob, phi, thr, fold=False)
+    pos = _core.hml3d_prepare(j64.reshape(-1), t, TARGET_LENGTHS).reshape(t, 22, 3)
+    phi, _ = dim_yaw(pos)
+    rel = np.ascontiguousarray(phi - phi[0])
+    return _core.hml3d_assemble(pos.reshape(-1), t, float(phi[0]), rel, thr, False).reshape(
+        t - 1, WIDTH
+    )
 
 
 def recover_joints(vecs: Any) -> np.ndarray:

@@ -98,6 +98,8 @@ def uniform_skeleton(joints: F64) -> F64:
     """
     src = bone_lengths(joints[0])
     leg = float(src[LEG_BONES[0]] + src[LEG_BONES[1]])
+    if not leg > 0.0:
+        raise ValueError("the right leg (hip, knee, ankle) of frame 0 has zero length")
     scale = float(TARGET_LENGTHS[LEG_BONES[0]] + TARGET_LENGTHS[LEG_BONES[1]]) / leg
     bones = joints[:, 1:] - joints[:, _PAR]
     norm = np.linalg.norm(bones, axis=-1, keepdims=True)

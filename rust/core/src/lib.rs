@@ -8,6 +8,7 @@
 pub mod bvh;
 pub mod deepmimic;
 pub mod error;
+pub mod humanml3d;
 mod number;
 mod par;
 pub mod real;

@@ -13,6 +13,7 @@ use pyo3::prelude::*;
 
 mod bvh;
 mod deepmimic;
+mod humanml3d;
 mod search;
 mod yaw;
 
@@ -119,5 +120,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     bvh::register(m)?;
     deepmimic::register(m)?;
     search::register(m)?;
+    humanml3d::register(m)?;
     Ok(())
 }
