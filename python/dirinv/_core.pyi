@@ -39,6 +39,9 @@ __all__ = [
     "SearchResult",
     "search_clips",
     "fibonacci_sphere",
+    "hml3d_legacy",
+    "hml3d_prepare",
+    "hml3d_assemble",
 ]
 
 __version__: str
@@ -198,3 +201,22 @@ def search_clips(
 
 def fibonacci_sphere(n: int) -> npt.NDArray[np.float64]:
     """The ``n`` directions of the symmetric spherical Fibonacci lattice, shape (n, 3)."""
+
+# --- humanml3d (flat float64 buffers; dirinv.humanml3d checks shapes and finiteness)
+def hml3d_legacy(
+    joints: npt.NDArray[np.float64],
+    frames: int,
+    lengths: npt.NDArray[np.float64],
+    feet_threshold: float,
+) -> npt.NDArray[np.float64]: ...
+def hml3d_prepare(
+    joints: npt.NDArray[np.float64], frames: int, lengths: npt.NDArray[np.float64]
+) -> npt.NDArray[np.float64]: ...
+def hml3d_assemble(
+    pos: npt.NDArray[np.float64],
+    frames: int,
+    angle: float,
+    phi: npt.NDArray[np.float64],
+    feet_threshold: float,
+    fold: bool,
+) -> npt.NDArray[np.float64]: ...
