@@ -24,6 +24,8 @@ NO_EXAMPLES = {"dirinv._batch", "dirinv._conventions", "dirinv._files", "dirinv.
 def _import(name):
     if name.startswith("dirinv.plot"):
         pytest.importorskip("matplotlib")
+    if name.startswith("dirinv.torch"):
+        pytest.importorskip("torch", reason="dirinv.torch needs PyTorch")
     return importlib.import_module(name)
 
 

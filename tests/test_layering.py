@@ -28,7 +28,8 @@ LAYERS = {
     4: ["search"],
     5: ["_direction"],
     6: ["_yaw"],
-    7: ["_feature_set", "_features", "_reconstruct", "io", "io.*", "plot", "plot.*"],
+    7: ["_feature_set", "_features", "_reconstruct", "io", "io.*", "plot", "plot.*", "torch",
+        "torch.*"],
     8: ["cli", "__main__"],
     9: ["__init__"],
 }
@@ -130,6 +131,18 @@ def test_import_dirinv_loads_no_plotting_code():
     assert res.returncode == 0, res.stdout + res.stderr
 
 
+def test_import_dirinv_loads_no_torch():
+    """dirinv.torch is opt-in: ``import dirinv`` neither imports it nor torch itself."""
+    code = (
+        "import sys, dirinv; "
+        "bad = [m for m in sys.modules "
+        "if m.split('.')[0] == 'torch' or m.startswith('dirinv.torch')]; "
+        "print(bad); sys.exit(1 if bad else 0)"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stdout + res.stderr
+
+
 def test_no_public_module_is_shadowed_by_a_function():
     import importlib
     import types
@@ -137,6 +150,8 @@ def test_no_public_module_is_shadowed_by_a_function():
     for name, _ in _modules():
         if name.startswith("_") or name in ("__init__", "__main__") or "." in name:
             continue
+        if name == "torch":
+            pytest.importorskip("torch", reason="dirinv.torch needs PyTorch")
         mod = importlib.import_module(f"dirinv.{name}")
         attr = getattr(dirinv, name, mod)
         assert isinstance(attr, types.ModuleType), f"dirinv.{name} is shadowed by {attr!r}"

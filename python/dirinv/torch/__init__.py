@@ -1,0 +1,74 @@
+"""dirinv on PyTorch tensors: the NumPy API's functions, tensors in, tensors out.
+
+``import dirinv.torch`` (opt-in; ``pip install "dirinv[torch]"``) gives :func:`yaw_angle`,
+:func:`yaw_quat`, :func:`canonicalize`, :func:`clearance`, :func:`rotate`, :func:`multiply`,
+:func:`to_invariant`, :func:`canonicalize_with_vectors` and :func:`motion_direction` with
+the names, conventions (``up``, ``scalar_first``, ``direction``), defaults, broadcasting and
+error messages of :mod:`dirinv`, and the IsaacGym family's heading helpers as drop-ins
+(:mod:`dirinv.torch.isaacgym`: :func:`calc_heading`, :func:`calc_heading_quat`,
+:func:`calc_heading_quat_inv`). Results keep the input's dtype and device.
+
+Two paths, chosen per call:
+
+- **the Rust core**, for CPU tensors that need no gradient: the tensors are handed to the
+  core as NumPy views (``Tensor.numpy()``, no copy), results come back as views
+  (``torch.from_numpy``) and ``out=`` tensors are written in place; a non-contiguous input
+  is made contiguous once. Results are bitwise those of the NumPy API.
+- **pure torch** (:mod:`dirinv.torch._pure`), for any other device (CUDA, ...), tensors
+  that require grad under grad mode, float16/bfloat16 (computed in float32) and code being
+  traced by ``torch.compile``: the same math and guards as the core, batched, with finite
+  gradients on singular frames. Rows are checked as in the NumPy API (zero-norm and
+  non-finite rows named by index); on CUDA that check reads one flag back to the host (one
+  synchronisation per call).
+
+``direction="auto"``, ``"exact"`` and ``"grid"`` run the motion-direction search on a CPU
+NumPy copy of the quaternions (all rows as one clip); :func:`motion_direction` does the same
+and returns the NumPy API's :class:`dirinv.MotionDirection`.
+
+Examples
+--------
+>>> import math, torch, dirinv.torch as dt
+>>> q = torch.tensor([[0.0, math.sin(0.25), 0.0, math.cos(0.25)]], requires_grad=True)
+>>> theta = dt.yaw_angle(q)            # pure torch: q requires grad
+>>> theta.sum().backward()
+>>> theta.detach(), q.grad.abs().max() > 0
+(tensor([-0.5000]), tensor(True))
+"""
+
+from __future__ import annotations
+
+try:
+    import torch  # noqa: F401 - optional: say what to install when it is missing
+except ImportError as e:
+    raise ImportError(
+        'dirinv.torch needs PyTorch: pip install "dirinv[torch]" (or torch itself, see '
+        "https://pytorch.org)."
+    ) from e
+
+from ._api import (
+    canonicalize,
+    canonicalize_with_vectors,
+    clearance,
+    motion_direction,
+    multiply,
+    rotate,
+    to_invariant,
+    yaw_angle,
+    yaw_quat,
+)
+from .isaacgym import calc_heading, calc_heading_quat, calc_heading_quat_inv
+
+__all__ = [
+    "yaw_angle",
+    "yaw_quat",
+    "canonicalize",
+    "clearance",
+    "rotate",
+    "multiply",
+    "to_invariant",
+    "canonicalize_with_vectors",
+    "motion_direction",
+    "calc_heading",
+    "calc_heading_quat",
+    "calc_heading_quat_inv",
+]

@@ -1,0 +1,184 @@
+"""Tensor plumbing of :mod:`dirinv.torch`: which path a call takes, inputs, outputs, checks.
+
+A call goes through the Rust core (:mod:`dirinv.torch._core_path`) when every tensor is on
+the CPU in a dtype NumPy holds, none needs a gradient (``requires_grad`` under grad mode) and
+no ``torch.compile``/TorchScript tracing is running; otherwise through the pure-torch math
+(:mod:`dirinv.torch._pure`), whose inputs, outputs and rows are checked here with the
+messages of the NumPy API (:mod:`dirinv._batch`).
+
+Examples
+--------
+>>> import torch
+>>> from dirinv.torch._tensors import use_core
+>>> use_core(torch.zeros(3, 4)), use_core(torch.zeros(3, 4, requires_grad=True))
+(True, False)
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, List, Optional, Sequence, Tuple
+
+import numpy as np
+import torch
+from torch import Tensor
+
+from .._batch import raise_row_error
+from .._conventions import float_array, parse_flag, parse_up
+from .._direction import parse_direction_spec, resolve_direction
+
+__all__ = [
+    "use_core",
+    "as_input",
+    "dtypes",
+    "conventions",
+    "direction_of",
+    "check_out",
+    "check_rows",
+    "deliver",
+]
+
+_HALF = (torch.float16, torch.bfloat16)
+_NATIVE = (torch.float32, torch.float64)
+
+
+def _tracing() -> bool:
+    return bool(torch.compiler.is_compiling() or torch.jit.is_scripting())  # type: ignore[attr-defined]
+
+
+def use_core(*xs: Any) -> bool:
+    """True when the Rust core can take every argument as a NumPy view: CPU tensors of a
+    dtype other than float16/bfloat16 that need no gradient (non-tensors always can)."""
+    if _tracing():
+        return False
+    grad = torch.is_grad_enabled()
+    for x in xs:
+        if isinstance(x, Tensor):
+            if x.device.type != "cpu" or x.dtype in _HALF or (grad and x.requires_grad):
+                return False
+        elif isinstance(x, tuple):
+            if not use_core(*x):
+                return False
+    return True
+
+
+def _dtype_name(dtype: torch.dtype) -> str:
+    return str(dtype).replace("torch.", "")
+
+
+def as_input(x: Any, name: str, last: int, device: Optional[torch.device] = None) -> Tensor:
+    """``x`` as a float tensor of shape (..., last): floats kept, integers become float64,
+    other types raise ``TypeError``, the wrong shape ``ValueError`` (the NumPy API's texts).
+    Non-tensors are read as the NumPy API reads them and moved to ``device``."""
+    if not isinstance(x, Tensor):
+        t: Tensor = torch.from_numpy(np.ascontiguousarray(float_array(x, name, last)))
+        return t if device is None else t.to(device)
+    if x.dtype not in _NATIVE and x.dtype not in _HALF:
+        if x.dtype.is_floating_point or (not x.dtype.is_complex and x.dtype != torch.bool):
+            x = x.to(torch.float64)
+        else:
+            raise TypeError(
+                f"`{name}` must hold real numbers (float32 or float64), got dtype "
+                f"{_dtype_name(x.dtype)}."
+            )
+    if x.ndim == 0 or x.shape[-1] != last:
+        raise ValueError(f"Expected `{name}` to have shape (..., {last}), got {tuple(x.shape)}.")
+    res: Tensor = x
+    return res
+
+
+def dtypes(*ts: Tensor) -> Tuple[torch.dtype, torch.dtype]:
+    """(result dtype, compute dtype): one shared dtype is kept, float32 if every input is
+    float32 (float16/bfloat16 alike), float64 otherwise; half precisions compute in float32."""
+    first = ts[0].dtype
+    if all(t.dtype == first for t in ts):
+        out = first
+    elif all(t.dtype in _HALF + (torch.float32,) for t in ts):
+        out = torch.float32
+    else:
+        out = torch.float64
+    return out, (torch.float32 if out in _HALF else out)
+
+
+def conventions(up: Any, scalar_first: Any) -> Tuple[str, bool]:
+    """``up`` ("y" when None) and ``scalar_first``, checked as the NumPy API checks them."""
+    return parse_up("y" if up is None else up), parse_flag(scalar_first)
+
+
+def _plain(direction: Any) -> Any:
+    if isinstance(direction, Tensor):
+        return direction.detach().cpu().numpy()
+    return direction
+
+
+def direction_of(
+    direction: Any, quat: Optional[Tensor], up: str, scalar_first: bool
+) -> Tuple[List[float], List[float]]:
+    """``(r, head)``: the unit root-frame direction that ``direction`` names (a search over a
+    CPU NumPy copy of ``quat`` for "auto", "exact", "grid") and its unit heading-plane
+    coordinates, ``(1, 0)`` for a vertical ``r`` (as the core's ``Direction::new``)."""
+    spec = parse_direction_spec(_plain(direction))
+    if isinstance(spec, tuple):
+        r = spec
+    else:
+        clip = None
+        if quat is not None:
+            cpu = quat.detach().to("cpu", torch.float64 if quat.dtype in _HALF else quat.dtype)
+            clip = cpu.numpy()
+        r = resolve_direction(_plain(direction), clip, up=up, scalar_first=scalar_first)
+    inv = 1.0 / math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
+    rx, ry, rz = r[0] * inv, r[1] * inv, r[2] * inv
+    hx, hy = (rx, ry) if up == "z" else (rx, -rz)
+    h2 = hx * hx + hy * hy
+    if h2 == 0.0:
+        return [rx, ry, rz], [1.0, 0.0]
+    i = 1.0 / math.sqrt(h2)
+    return [rx, ry, rz], [hx * i, hy * i]
+
+
+def check_out(
+    out: Any, shape: Sequence[int], dtype: torch.dtype, device: torch.device, name: str = "out"
+) -> None:
+    """An ``out=`` tensor of the right shape, dtype and device, contiguous."""
+    if out is None:
+        return
+    if not isinstance(out, Tensor):
+        raise TypeError(f"`{name}` must be a torch.Tensor, got {type(out).__name__}.")
+    if tuple(out.shape) != tuple(shape):
+        raise ValueError(f"Expected `{name}` to have shape {tuple(shape)}, got {tuple(out.shape)}.")
+    if out.dtype != dtype:
+        raise ValueError(
+            f"Expected `{name}` to have dtype {_dtype_name(dtype)}, got {_dtype_name(out.dtype)}."
+        )
+    if out.device != device:
+        raise ValueError(f"Expected `{name}` on device {device}, got {out.device}.")
+    if not out.is_contiguous():
+        raise ValueError(f"`{name}` must be a contiguous tensor.")
+
+
+def check_rows(t: Tensor, name: str, quaternion: bool) -> None:
+    """Raises the NumPy API's ``ValueError`` naming the first non-finite row of ``t`` (and,
+    for quaternions, the first zero one) by its index, ``quat[3, 7] has zero norm``.
+
+    One reduction to a single flag, read on the host: on CUDA that is one synchronisation.
+    """
+    with torch.no_grad():
+        flat = t.reshape(-1, t.shape[-1])
+        finite = torch.isfinite(flat).all(-1)
+        bad = ~finite
+        if quaternion:
+            bad = bad | (flat == 0).all(-1)
+        if not bool(bad.any()):
+            return
+        row = int(bad.nonzero()[0, 0])
+        kind = "not finite" if not bool(finite[row]) else "zero norm"
+    batch = tuple(t.shape[:-1])
+    raise_row_error(ValueError("", name, row, kind), {name: (batch, batch)})
+
+
+def deliver(res: Tensor, out: Optional[Tensor]) -> Tensor:
+    """``res``, or ``out`` with ``res`` copied in (autograd records the copy)."""
+    if out is None:
+        return res
+    out.copy_(res)
+    return out
