@@ -35,8 +35,9 @@ What it measures, in this order, all in the same process:
 4. Peak memory of one ``canonicalize_with_vectors`` call on a 1e7-frame float32 batch
    (``--quick``: 1e6), from the kernel's peak-RSS counter (reset through /proc/self/clear_refs)
    and tracemalloc: it should be the outputs plus a little.
-5. The motion-direction search (benches/bench_search.py) and BVH parsing
-   (benches/bench_bvh.py) benches, each ``run(quick) -> list[dict]``, when present.
+5. The motion-direction search (benches/bench_search.py), BVH parsing
+   (benches/bench_bvh.py) and dirinv.torch (benches/bench_torch.py, when torch is importable)
+   benches, each ``run(quick) -> list[dict]``, when present.
 
 ``--quick`` (CI smoke test) finishes in well under a minute. ``--json PATH`` writes every
 number. Threads: dirinv uses all cores (``dirinv.get_num_threads()``), torch its default,
@@ -647,6 +648,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     if bvh is not None:
         print("\n(d) BVH parsing (benches/bench_bvh.py)")
         print_rows(bvh)
+    torch_rows = other_bench("bench_torch", quick, notes) if _torch() is not None else None
+    if torch_rows is not None:
+        print("\n(e) dirinv.torch against IsaacGym's formulas (benches/bench_torch.py)")
+        print_rows(torch_rows)
 
     elapsed = time.perf_counter() - start
     for n in notes:
@@ -667,6 +672,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                     "targets": targets,
                     "search": search,
                     "bvh": bvh,
+                    "torch": torch_rows,
                     "notes": notes,
                     "seconds": elapsed,
                     "quick": quick,

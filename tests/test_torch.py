@@ -285,6 +285,12 @@ def test_gradcheck_away_from_singular_frames(up):
             (q, v),
         )
     assert torch.autograd.gradcheck(lambda q, v: dt.rotate(q[:, None], v), (q, v))
+    # The functional (autograd) form gives the values of the core, as the in-place one does.
+    for d in ("x", (0.3, -0.2, 0.9)):
+        got = dt.canonicalize_with_vectors(q, v, d, up=up)
+        want = dirinv.canonicalize_with_vectors(q.detach().numpy(), v.detach().numpy(), d, up=up)
+        assert got[1].grad_fn is not None
+        assert (got[1].detach() - torch.from_numpy(want[1])).abs().max() < 1e-12
     b = q.detach()[[1, 2, 3, 4, 5, 0]].requires_grad_()
     assert torch.autograd.gradcheck(lambda a, b: dt.multiply(a, b), (q, b))
 
@@ -418,10 +424,17 @@ def test_torch_compile():
 
 
 def test_pure_kernels_script():
-    scripted = torch.jit.script(_pure.canonicalize)
     q = torch.from_numpy(random_quats(np.random.default_rng(15), (20,)))
-    got = scripted(q, [1.0, 0.0, 0.0], [1.0, 0.0], True, False)
-    assert (got - torch.from_numpy(dirinv.canonicalize(q.numpy(), up="z"))).abs().max() < 1e-12
+    v = torch.randn(20, 2, 3, dtype=torch.float64)
+    for name in ROWS:
+        scripted = torch.jit.script(getattr(_pure, name))
+        got = scripted(q, [1.0, 0.0, 0.0], [1.0, 0.0], True, False)
+        _close(name, got, torch.from_numpy(getattr(dirinv, name)(q.numpy(), up="z")), 1e-12)
+    g0, v0 = torch.jit.script(_pure.canonicalize_with_vectors)(
+        q, v, [1.0, 0.0, 0.0], [1.0, 0.0], True, False
+    )
+    want = dirinv.canonicalize_with_vectors(q.numpy(), v.numpy(), up="z")
+    assert (v0 - torch.from_numpy(want[1])).abs().max() < 1e-12
 
 
 # ----------------------------------------------------------------------- drop-ins

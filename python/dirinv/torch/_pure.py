@@ -218,13 +218,35 @@ def rotate(q: Tensor, v: Tensor, scalar_first: bool) -> Tensor:
 
 
 def _yaw_rotate(c: Tensor, s: Tensor, v: Tensor, z_up: bool) -> Tensor:
-    """``v`` (..., 3) rotated about +up by the angle of (c, s) (shape (..., 1)), broadcasting."""
+    """``v`` (..., 3) rotated about +up by the angle of (c, s) (shape (..., 1)), broadcasting.
+
+    With no gradient to record, the components are written straight into one output (no
+    temporaries: this is the memory-bound part of the work); under autograd, functionally.
+    """
     vx, vy, vz = v[..., 0:1], v[..., 1:2], v[..., 2:3]
+    grad = torch.is_grad_enabled() and (v.requires_grad or c.requires_grad or s.requires_grad)
+    if grad:
+        if z_up:
+            ox, oy = c * vx - s * vy, s * vx + c * vy
+            return torch.cat([ox, oy, vz.expand(ox.shape)], -1)
+        ox, oz = c * vx + s * vz, c * vz - s * vx
+        return torch.cat([ox, vy.expand(ox.shape), oz], -1)
+    shape = torch.broadcast_shapes(c.shape[:-1], v.shape[:-1])
+    out = torch.empty(shape + (3,), dtype=v.dtype, device=v.device)
+    o0, o1, o2 = out[..., 0:1], out[..., 1:2], out[..., 2:3]
     if z_up:
-        ox, oy = c * vx - s * vy, s * vx + c * vy
-        return torch.cat([ox, oy, vz.expand(ox.shape)], -1)
-    ox, oz = c * vx + s * vz, c * vz - s * vx
-    return torch.cat([ox, vy.expand(ox.shape), oz], -1)
+        torch.mul(vx, c, out=o0)
+        o0.addcmul_(vy, s, value=-1.0)
+        torch.mul(vy, c, out=o1)
+        o1.addcmul_(vx, s)
+        o2.copy_(vz)
+    else:
+        torch.mul(vx, c, out=o0)
+        o0.addcmul_(vz, s)
+        torch.mul(vz, c, out=o2)
+        o2.addcmul_(vx, s, value=-1.0)
+        o1.copy_(vy)
+    return out
 
 
 def to_invariant(
