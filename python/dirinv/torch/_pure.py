@@ -231,7 +231,7 @@ def _yaw_rotate(c: Tensor, s: Tensor, v: Tensor, z_up: bool) -> Tensor:
             return torch.cat([ox, oy, vz.expand(ox.shape)], -1)
         ox, oz = c * vx + s * vz, c * vz - s * vx
         return torch.cat([ox, vy.expand(ox.shape), oz], -1)
-    shape = torch.broadcast_shapes(c.shape[:-1], v.shape[:-1])
+    shape = torch.broadcast_shapes(c.shape[:-1], v.shape[:-1])  # type: ignore[no-untyped-call]
     out = torch.empty(shape + (3,), dtype=v.dtype, device=v.device)
     o0, o1, o2 = out[..., 0:1], out[..., 1:2], out[..., 2:3]
     if z_up:
