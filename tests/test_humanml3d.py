@@ -338,8 +338,24 @@ def test_cli_legacy_default_on_a_file_and_usage_errors(tmp_path, capsys):
     assert not (tmp_path / "p").exists()
 
 
-def test_cli_amass_npz_is_not_read_yet(tmp_path, capsys):
-    src = tmp_path / "clip.npz"
-    np.savez(src, poses=np.zeros((3, 156)))
-    rc = cli.main(["features", str(src), "--kind", "hml3d", "--out", str(tmp_path / "o")])
-    assert rc == 1 and "read_amass" in capsys.readouterr().err
+def test_cli_amass_npz_with_a_body_model(tmp_path, capsys):
+    """AMASS in, HumanML3D's two folders out, as its own pipeline makes the joints."""
+    from amass_synthetic import write_amass, write_body_model
+
+    import dirinv
+    import dirinv.humanml3d
+    from dirinv.io.amass import humanml3d_joints
+
+    src = write_amass(tmp_path / "clip.npz", T=120, fps=120.0)
+    model = write_body_model(tmp_path / "model.npz", 52)
+    out = tmp_path / "o"
+    args = ["features", str(src), "--kind", "hml3d", "--model", str(model), "--out", str(out)]
+    rc = cli.main(args)
+    assert rc == 0, capsys.readouterr().err
+    vecs = np.load(out / "new_joint_vecs" / "clip.npy")
+    joints = humanml3d_joints(dirinv.read_amass(src, model=model, num_betas=10))
+    np.testing.assert_array_equal(vecs, dirinv.humanml3d.features(joints))
+    assert np.load(out / "new_joints" / "clip.npy").shape == (vecs.shape[0], 22, 3)
+    # Without --model the clip fails alone, with a reason.
+    rc = cli.main(["features", str(src), "--kind", "hml3d", "--out", str(tmp_path / "p")])
+    assert rc == 1 and "needs --model" in capsys.readouterr().err

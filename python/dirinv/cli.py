@@ -42,8 +42,8 @@ from ._samples import samples
 from ._yaw import clearance
 from .humanml3d import features as hml3d_features
 from .humanml3d import recover_joints
-from .io import read_motion
-from .io.amass import is_amass_npz
+from .io import read_amass, read_motion
+from .io.amass import humanml3d_joints, is_amass_npz
 from .motion import Motion
 from .search import motion_direction
 
@@ -62,10 +62,20 @@ def _read_joints_npy(path: Path, model: Optional[Path]) -> np.ndarray:
     return np.asarray(arr)
 
 
+def _read_amass_joints(path: Path, model: Optional[Path]) -> np.ndarray:
+    """An AMASS ``.npz`` clip as HumanML3D makes its joints: the user's body model, 10 betas,
+    every ``int(fps / 20)``-th frame, its Z-up to Y-up axis change (:func:`humanml3d_joints`)."""
+    if model is None:
+        raise ValueError(
+            f"{path}: an AMASS clip needs --model (the SMPL-H or SMPL-X body-model .npz) for "
+            "its joints; dirinv never ships or downloads one"
+        )
+    return humanml3d_joints(read_amass(path, model=model, num_betas=10))
+
+
 #: Readers of ``--kind hml3d`` by file suffix: each gives a clip's (T, 22, 3) Y-up joints in
-#: SMPL order. The one hook for new inputs (AMASS ``.npz`` with ``--model``, once
-#: ``dirinv.read_amass`` lands).
-HML3D_READERS = {".npy": _read_joints_npy}
+#: SMPL order; the one hook for new inputs.
+HML3D_READERS = {".npy": _read_joints_npy, ".npz": _read_amass_joints}
 
 
 # ----------------------------------------------------------------------------- files
@@ -317,8 +327,8 @@ def _hml3d_one(path: Path, args: argparse.Namespace, out_dir: Path) -> Path:
     if reader is None:
         known = ", ".join(sorted(HML3D_READERS))
         raise ValueError(
-            f"{path}: --kind hml3d reads joint files ({known}: (T, 22, 3) Y-up positions in "
-            "SMPL order); AMASS .npz needs dirinv.read_amass, not available yet"
+            f"{path}: --kind hml3d reads joint files ({known}: .npy (T, 22, 3) Y-up positions "
+            "in SMPL order, or AMASS .npz clips with --model)"
         )
     vecs = hml3d_features(reader(path, args.model), mode=args.mode or "legacy")
     target = out_dir / "new_joint_vecs" / f"{path.stem}.npy"
@@ -462,7 +472,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--model",
         type=Path,
         metavar="SMPLH.npz",
-        help="--kind hml3d: body model for AMASS input (reserved: AMASS input is not read yet)",
+        help="--kind hml3d: the SMPL-H/SMPL-X body-model .npz that AMASS input needs",
     )
     fe.add_argument("--rotation", default="quat", choices=["quat", "6d"])
     fe.add_argument("--up", choices=["y", "z"], help="world vertical of BVH files (default y)")
