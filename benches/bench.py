@@ -36,7 +36,8 @@ What it measures, in this order, all in the same process:
    (``--quick``: 1e6), from the kernel's peak-RSS counter (reset through /proc/self/clear_refs)
    and tracemalloc: it should be the outputs plus a little.
 5. The motion-direction search (benches/bench_search.py), BVH parsing
-   (benches/bench_bvh.py) and dirinv.torch (benches/bench_torch.py, when torch is importable)
+   (benches/bench_bvh.py), dirinv.torch (benches/bench_torch.py, when torch is importable)
+   and the HumanML3D features (benches/bench_humanml3d.py)
    benches, each ``run(quick) -> list[dict]``, when present.
 
 ``--quick`` (CI smoke test) finishes in well under a minute. ``--json PATH`` writes every
@@ -652,6 +653,10 @@ def main(argv: Optional[List[str]] = None) -> int:
     if torch_rows is not None:
         print("\n(e) dirinv.torch against IsaacGym's formulas (benches/bench_torch.py)")
         print_rows(torch_rows)
+    hml3d = other_bench("bench_humanml3d", quick, notes)
+    if hml3d is not None:
+        print("\n(f) HumanML3D 263-dim features (benches/bench_humanml3d.py)")
+        print_rows(hml3d)
 
     elapsed = time.perf_counter() - start
     for n in notes:
@@ -673,6 +678,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                     "search": search,
                     "bvh": bvh,
                     "torch": torch_rows,
+                    "humanml3d": hml3d,
                     "notes": notes,
                     "seconds": elapsed,
                     "quick": quick,

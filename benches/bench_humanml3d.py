@@ -91,7 +91,7 @@ def humanml3d_process_file(repo: Path) -> Callable[[np.ndarray], np.ndarray]:
     return lambda joints: ns["process_file"](joints.copy(), 0.002)[0]
 
 
-def run(quick: bool, repo: Optional[Path]) -> List[Dict[str, Any]]:
+def run(quick: bool, repo: Optional[Path] = None) -> List[Dict[str, Any]]:
     dirinv.set_num_threads(1)
     base = clip()
     repeats, min_time = (3, 0.05) if quick else (7, 0.3)
