@@ -28,12 +28,13 @@ LAYERS = {
     4: ["search"],
     5: ["_direction"],
     6: ["_yaw"],
-    7: ["_feature_set", "_features", "_reconstruct", "io", "io.*", "plot", "plot.*"],
-    8: ["cli", "__main__"],
-    9: ["__init__"],
+    7: ["_feature_set", "_features", "_reconstruct", "io", "io.*", "plot", "plot.*", "_jobs"],
+    8: ["_tasks", "dask"],
+    9: ["cli", "__main__"],
+    10: ["__init__"],
 }
 #: Imported inside functions on purpose: optional dependencies and on-demand modules.
-OPTIONAL = {"matplotlib", "mpl_toolkits", "scipy", "torch", "dask", "smplx"}
+OPTIONAL = {"matplotlib", "mpl_toolkits", "scipy", "torch", "dask", "distributed", "smplx"}
 ON_DEMAND = {"plot"}  # dirinv.plot: only when a plot is asked for
 
 

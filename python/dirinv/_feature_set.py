@@ -306,10 +306,12 @@ class Features:
             out[k] = v
         return out
 
-    def save(self, path: PathLike) -> Path:
-        """Write to ``path`` (``.npz``, compressed) atomically; returns the path written."""
+    def save(self, path: PathLike, *, compress: bool = True) -> Path:
+        """Write to ``path`` (``.npz``; ``compress=False`` stores the arrays uncompressed,
+        as fast as copying) atomically; returns the path written. The same features give the
+        same bytes (the zip entries carry a fixed date)."""
 
-        return atomic_savez(path, **self.to_dict())
+        return atomic_savez(path, compress=compress, **self.to_dict())
 
     @classmethod
     def load(cls, path: PathLike) -> Features:

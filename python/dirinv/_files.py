@@ -1,13 +1,38 @@
-"""Atomic file output: nothing half-written survives a crash or Ctrl-C."""
+"""Atomic, reproducible file output: nothing half-written survives a crash, Ctrl-C or
+``kill -9``, and the same arrays give the same bytes.
+
+Atomicity: on Linux each output is written to an unnamed ``O_TMPFILE`` in its own folder and
+linked into place when complete, so a process killed at any moment leaves no file behind
+(a half-written unnamed file has no name to leave). Replacing an existing file links the
+finished file under a hidden temporary name (``.NAME.XXXX.dirinv-tmp``) and renames it over
+the target; elsewhere (no ``O_TMPFILE``: macOS, some filesystems) the whole write goes to
+such a named temporary. Only a kill between those two steps can leave one;
+:func:`clean_temporaries` removes them (the corpus job calls it on start).
+
+Reproducibility: :func:`write_npz` writes ``.npz`` archives with zip entries dated
+1980-01-01 00:00:00 (``np.savez`` stamps the current time into every entry), so outputs are
+byte-for-byte the same whenever and wherever they are written.
+"""
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
+import zipfile
 from pathlib import Path
-from typing import Any, BinaryIO, Callable, Union
+from typing import IO, Any, BinaryIO, Callable, List, Mapping, Union
 
 import numpy as np
+
+#: Suffix of the named temporaries (kept distinctive so cleaning never touches user files).
+TMP_SUFFIX = ".dirinv-tmp"
+#: The date of every zip entry written by :func:`write_npz` (the earliest zip can store).
+ZIP_DATE = (1980, 1, 1, 0, 0, 0)
+
+_O_TMPFILE = getattr(os, "O_TMPFILE", 0)
+# errnos meaning "this filesystem / kernel has no O_TMPFILE": use a named temporary instead.
+_NO_TMPFILE = {errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL, errno.ENOENT, errno.ENOSYS}
 
 
 def _umask_mode() -> int:
@@ -17,37 +42,142 @@ def _umask_mode() -> int:
     return 0o666 & ~mask
 
 
-def _atomic_write(path: Path, write: Callable[[BinaryIO], None]) -> Path:
-    """Runs ``write(f)`` on a temporary file beside ``path``, syncs it, then renames it into
-    place; on any failure (Ctrl-C too) the temporary file is removed and nothing is left."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+def _unlink_quietly(path: str) -> None:
     try:
-        with os.fdopen(fd, "wb") as f:
-            write(f)
-            f.flush()
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
+
+
+def _write_fd(fd: int, write: Callable[[BinaryIO], None], sync: bool) -> None:
+    """``write`` into the open descriptor ``fd`` (closed afterwards), then flush (+ fsync)."""
+    with os.fdopen(fd, "wb") as f:
+        write(f)
+        f.flush()
+        if sync:
             os.fsync(f.fileno())
+
+
+def _named_temp(path: Path) -> str:
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TMP_SUFFIX, dir=path.parent)
+    os.close(fd)
+    return tmp
+
+
+def _linkat(fd_path: str, path: Path) -> None:
+    """linkat(AT_SYMLINK_FOLLOW) of ``/proc/self/fd/N``: names the unnamed file, atomically.
+    (A dst_dir_fd makes ``os.link`` call linkat; plain link(2) would not follow the link.)"""
+    dfd = os.open(path.parent, os.O_RDONLY | getattr(os, "O_DIRECTORY", 0))
+    try:
+        os.link(fd_path, path.name, dst_dir_fd=dfd, follow_symlinks=True)
+    finally:
+        os.close(dfd)
+
+
+def _link_into_place(fd_path: str, path: Path) -> None:
+    """Give the finished unnamed file ``fd_path`` (``/proc/self/fd/N``) the name ``path``."""
+    try:
+        _linkat(fd_path, path)
+        return
+    except FileExistsError:
+        pass
+    tmp = _named_temp(path)
+    try:
+        os.unlink(tmp)  # linkat needs a free name; mkstemp only reserved a unique one
+        _linkat(fd_path, Path(tmp))
+        os.replace(tmp, path)
+    except BaseException:
+        _unlink_quietly(tmp)
+        raise
+
+
+def _atomic_write_tmpfile(path: Path, write: Callable[[BinaryIO], None], sync: bool) -> bool:
+    """The O_TMPFILE route; False if this system or filesystem cannot do it."""
+    if not _O_TMPFILE or not os.path.isdir("/proc/self/fd"):
+        return False
+    try:
+        fd = os.open(path.parent, os.O_WRONLY | _O_TMPFILE | getattr(os, "O_CLOEXEC", 0), 0o666)
+    except OSError as e:
+        if e.errno in _NO_TMPFILE:
+            return False
+        raise
+    keep = os.dup(fd)  # the link needs the file open after the writer closed its handle
+    try:
+        _write_fd(fd, write, sync)
+        _link_into_place(f"/proc/self/fd/{keep}", path)
+    finally:
+        os.close(keep)
+    return True
+
+
+def _atomic_write(path: Path, write: Callable[[BinaryIO], None], sync: bool = True) -> Path:
+    """Runs ``write(f)`` on an unnamed (else hidden temporary) file in ``path``'s folder,
+    syncs it (unless ``sync`` is False), then puts it in place under ``path``; on any failure
+    (Ctrl-C too) nothing is left behind."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if _atomic_write_tmpfile(path, write, sync):
+        return path
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=TMP_SUFFIX, dir=path.parent)
+    try:
+        _write_fd(fd, write, sync)
         os.chmod(tmp, _umask_mode())  # mkstemp makes 0600; outputs are ordinary files
         os.replace(tmp, path)
     except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
+        _unlink_quietly(tmp)
         raise
     return path
 
 
-def atomic_savez(path: Union[str, Path], **arrays: Any) -> Path:
-    """``np.savez_compressed`` into a temporary file in the same folder, then ``os.replace``."""
+def clean_temporaries(folder: Union[str, Path]) -> List[Path]:
+    """Remove the hidden ``.*.dirinv-tmp`` files that an interrupted write left in ``folder``
+    and its subfolders; returns what was removed (nothing if the folder does not exist)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    removed = []
+    for p in folder.rglob(f".*{TMP_SUFFIX}"):
+        if p.is_file():
+            _unlink_quietly(str(p))
+            removed.append(p)
+    return removed
+
+
+def write_npz(f: IO[bytes], arrays: Mapping[str, Any], compress: bool = True) -> None:
+    """Write ``arrays`` as an ``.npz`` archive to the binary file ``f``, reproducibly.
+
+    What ``np.savez`` / ``np.savez_compressed`` write (``NAME.npy`` entries, read back by
+    ``np.load``), except that every entry is dated :data:`ZIP_DATE` instead of now, so the
+    bytes depend on the arrays alone. ``compress=False`` stores the entries (``ZIP_STORED``:
+    as fast as copying), True deflates them (zlib, level 6, one core).
+    """
+    method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
+    with zipfile.ZipFile(f, mode="w", compression=method, allowZip64=True) as zf:
+        for name, value in arrays.items():
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=ZIP_DATE)
+            info.compress_type = method
+            info.external_attr = 0o600 << 16  # what np.savez's entries carry
+            with zf.open(info, "w", force_zip64=True) as entry:
+                np.lib.format.write_array(entry, np.asanyarray(value), allow_pickle=False)
+
+
+def npz_path(path: Union[str, Path]) -> Path:
+    """``path`` with ``.npz`` appended unless it already ends so (what ``np.savez`` does)."""
     path = Path(path)
-    if path.suffix != ".npz":
-        path = path.with_suffix(path.suffix + ".npz") if path.suffix else path.with_suffix(".npz")
-    return _atomic_write(path, lambda f: np.savez_compressed(f, **arrays))
+    return path if path.suffix == ".npz" else Path(f"{path}.npz")
+
+
+def atomic_savez(
+    path: Union[str, Path], *, compress: bool = True, sync: bool = True, **arrays: Any
+) -> Path:
+    """:func:`write_npz` of ``arrays`` to ``path`` (``.npz`` appended if missing), atomically;
+    returns the path written."""
+    path = npz_path(path)
+    return _atomic_write(path, lambda f: write_npz(f, arrays, compress), sync)
 
 
 def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
     """Write ``data`` to ``path`` via a temporary file and ``os.replace``."""
+
     def write(f: BinaryIO) -> None:
         f.write(data)
 

@@ -22,41 +22,25 @@ Examples
 from __future__ import annotations
 
 import argparse
+import functools
 import json
-import math
 import os
 import sys
-import time
 from pathlib import Path
-from typing import Any, Dict, Iterable, List, Optional, Sequence
-
-import numpy as np
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence
 
 from ._core import __version__
 from ._direction import SEARCHES, parse_direction_spec
-from ._features import features
+from ._jobs import Job, Outcome, Progress, run_job
 from ._samples import samples
-from ._yaw import clearance
-from .io import read_motion
-from .motion import Motion
-from .search import motion_direction
+from ._tasks import analyze_file, features_file, features_targets
+from ._tasks import analyze_motion as analyze_motion  # the per-clip report, public here too
+from ._tasks import is_character_file as _is_character_file
 
 MOTION_SUFFIXES = (".bvh", ".txt", ".json")
 
 
 # ----------------------------------------------------------------------------- files
-
-
-def _is_character_file(path: Path) -> bool:
-    """DeepMimic character (skeleton) files sit beside clips; they are not motions."""
-    if path.suffix.lower() == ".bvh":
-        return False
-    try:
-        with open(path, encoding="utf-8", errors="replace") as f:
-            head = f.read(4096)
-    except OSError:
-        return False
-    return '"Skeleton"' in head and '"Frames"' not in head
 
 
 def collect_paths(paths: Sequence[Path]) -> List[Path]:
@@ -91,50 +75,36 @@ def collect_paths(paths: Sequence[Path]) -> List[Path]:
     return unique
 
 
-class Progress:
-    """A one-line progress bar on stderr (only when stderr is a terminal)."""
+def _report(prog: Progress) -> Callable[[Outcome], None]:
+    """Prints a failed file's one line on stderr as soon as it is known."""
 
-    def __init__(self, total: int, what: str, enabled: Optional[bool] = None):
-        self.total = total
-        self.what = what
-        self.done = 0
-        self.start = time.perf_counter()
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+    def report(o: Outcome) -> None:
+        if o.error is not None:
+            lead = "\n" if prog.enabled and prog.done > 1 else ""
+            print(f"{lead}error: {o.error}", file=sys.stderr)
 
-    def step(self, label: str) -> None:
-        self.done += 1
-        if not self.enabled or self.total <= 1:
-            return
-        width = 28
-        filled = int(width * self.done / self.total)
-        bar = "#" * filled + "-" * (width - filled)
-        el = time.perf_counter() - self.start
-        sys.stderr.write(
-            f"\r{self.what} [{bar}] {self.done}/{self.total} {el:5.1f}s {label[:40]:40s}"
-        )
-        if self.done == self.total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+    return report
 
 
-def _read(path: Path, up: Optional[str]) -> Motion:
-    if _is_character_file(path):
-        raise ValueError(f"{path}: a DeepMimic character file, not a motion clip")
-    if up is not None and path.suffix.lower() == ".bvh":
-        return read_motion(path, up=up)
-    return read_motion(path)
+def _run(job: Job, paths: Sequence[Path], what: str, args: argparse.Namespace) -> List[Outcome]:
+    """The job over ``paths`` with the --workers / --scheduler / --skip-existing asked for."""
+    prog = Progress(len(paths), what, total_bytes=sum(_size(p) for p in paths))
+    return run_job(
+        job,
+        paths,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        skip_existing=getattr(args, "skip_existing", False),
+        progress=prog,
+        on_outcome=_report(prog),
+    )
 
 
-def _report_failure(path: Path, err: BaseException, prog: Progress) -> None:
-    """One line on stderr: the file and the reason (the reason names the line if it can)."""
-    if isinstance(err, OSError) and err.strerror:
-        text = err.strerror[:1].lower() + err.strerror[1:]  # "no such file or directory"
-    else:
-        text = str(err) or type(err).__name__
-    where = str(path)
-    msg = text if text.startswith(where) else f"{where}: {text}"
-    lead = "\n" if prog.enabled and prog.done else ""
-    print(f"{lead}error: {msg}", file=sys.stderr)
+def _size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except OSError:
+        return 0
 
 
 def _make_dir(path: Path, flag: str) -> bool:
@@ -153,38 +123,6 @@ def _fmt_vec(v: Iterable[float]) -> str:
 
 
 # ----------------------------------------------------------------------------- analyze
-
-
-def analyze_motion(motion: Any, min_clearance_deg: float = 30.0) -> Dict[str, Any]:
-    """The per-clip report of ``dirinv analyze`` as a JSON-ready dict (angles in degrees)."""
-    row: Dict[str, Any] = {
-        "clip": Path(motion.source).name if motion.source else motion.name,
-        "source": motion.source,
-        "frames": motion.num_frames,
-        "duration_s": round(motion.duration, 6),
-        "fps": round(1.0 / motion.frame_time, 6),
-        "up": motion.up,
-        "facing": list(motion.facing),
-        "lateral": list(motion.lateral),
-    }
-    for axis in "xyz":
-        c = clearance(motion, axis)
-        row[f"clearance_{axis}_deg"] = float(np.degrees(np.min(c)))
-    row["clearance_facing_deg"] = float(np.degrees(np.min(clearance(motion, motion.facing))))
-    auto = motion_direction(motion, method="auto", min_clearance=math.radians(min_clearance_deg))
-    exact = motion_direction(motion, method="exact")
-    row["auto"] = {
-        "direction": [float(c) for c in auto.direction],
-        "clearance_deg": float(np.degrees(auto.clearance)),
-        "rule": str(getattr(auto, "rule", "")),
-    }
-    row["exact"] = {
-        "direction": [float(c) for c in exact.direction],
-        "clearance_deg": float(np.degrees(exact.clearance)),
-        "worst_frame": int(exact.worst_frame),
-    }
-    row["facing_near_singular"] = row["clearance_facing_deg"] < min_clearance_deg
-    return row
 
 
 def _print_table(rows: List[Dict[str, Any]], min_clearance_deg: float) -> None:
@@ -213,22 +151,6 @@ def _print_table(rows: List[Dict[str, Any]], min_clearance_deg: float) -> None:
     )
 
 
-def _plots(motion: Any, path: Path, out_dir: Path, row: Dict[str, Any]) -> Dict[str, str]:
-    """The three PNGs of one clip (sphere, clearance, features), as ``{kind: path}``."""
-    from .plot import plot_report  # on demand: matplotlib is optional
-
-    auto = np.array(row["auto"]["direction"])
-    exact = np.array(row["exact"]["direction"])
-    paths = plot_report(
-        motion,
-        out_dir,
-        name=path.stem,
-        directions={"facing": "facing", "lateral": "lateral", "auto": auto, "optimum": exact},
-        dim_direction=auto,
-    )
-    return {k: str(v) for k, v in paths.items()}
-
-
 def cmd_analyze(args: argparse.Namespace) -> int:
     if not 0.0 <= args.min_clearance <= 90.0:
         print(
@@ -242,19 +164,12 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if not paths:
         print("error: no motion files found", file=sys.stderr)
         return 2
-    rows, failures = [], 0
-    prog = Progress(len(paths), "analyze")
-    for p in paths:
-        try:
-            m = _read(p, args.up)
-            row = analyze_motion(m, args.min_clearance)
-            if args.plot is not None:
-                row["plots"] = _plots(m, p, args.plot, row)
-            rows.append(row)
-        except Exception as e:  # noqa: BLE001 - one bad file must not stop the rest
-            failures += 1
-            _report_failure(p, e, prog)
-        prog.step(p.name)
+    compute = functools.partial(
+        analyze_file, min_clearance=args.min_clearance, up=args.up, plot_dir=args.plot
+    )
+    outcomes = _run(Job(compute), paths, "analyze", args)
+    rows = [o.row for o in outcomes if o.error is None]
+    failures = sum(o.error is not None for o in outcomes)
     if args.json:
         print(json.dumps(rows, indent=2))
     elif rows:
@@ -295,22 +210,28 @@ def cmd_features(args: argparse.Namespace) -> int:
     out_dir: Path = args.out
     if not _make_dir(out_dir, "--out"):
         return 2
-    failures = 0
-    prog = Progress(len(paths), "features")
-    written = []
-    for p in paths:
-        try:
-            m = _read(p, args.up)
-            m.source = str(p.resolve())  # provenance that still means something elsewhere
-            f = features(m, direction=args.direction, kind=args.kind, rotation=args.rotation)
-            target = out_dir / f"{p.stem}.npz"
-            written.append(f.save(target))
-        except Exception as e:  # noqa: BLE001
-            failures += 1
-            _report_failure(p, e, prog)
-        prog.step(p.name)
-    for w in written:
-        print(w)
+    options: Dict[str, Any] = dict(
+        out_dir=out_dir,
+        direction=args.direction,
+        kind=args.kind,
+        rotation=args.rotation,
+        up=args.up,
+        dtype=args.dtype,
+    )
+    job = Job(
+        functools.partial(features_file, **options),
+        functools.partial(features_targets, **options),
+        compress=args.compress == "zlib",
+        clean=[out_dir],
+    )
+    outcomes = _run(job, paths, "features", args)
+    for o in outcomes:
+        if o.error is None and not o.skipped:
+            print(*o.outputs, sep="\n")
+    skipped = sum(o.skipped for o in outcomes)
+    if skipped:
+        print(f"{skipped} of {len(paths)} files skipped: outputs already there", file=sys.stderr)
+    failures = sum(o.error is not None for o in outcomes)
     if failures:
         print(f"{failures} of {len(paths)} files failed", file=sys.stderr)
         return 1
@@ -318,6 +239,33 @@ def cmd_features(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------- main
+
+
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of processes >= 1, got {text!r}")
+    return n
+
+
+def _job_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        default=None,
+        metavar="N",
+        help=f"worker processes (default: every core, {os.cpu_count()} here); output bytes "
+        "do not depend on N",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a dask.distributed cluster (e.g. tcp://host:8786; pip install "
+        '"dirinv[dask]"); the workers must see the same paths',
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -346,6 +294,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="clearance the 'auto' rule requires, and the flag threshold (default 30)",
     )
     an.add_argument("--up", choices=["y", "z"], help="world vertical of BVH files (default y)")
+    _job_options(an)
     an.set_defaults(func=cmd_analyze)
 
     fe = sub.add_parser(
@@ -365,6 +314,24 @@ def build_parser() -> argparse.ArgumentParser:
     fe.add_argument("--kind", default="dim", choices=["gf", "dif", "dim"])
     fe.add_argument("--rotation", default="quat", choices=["quat", "6d"])
     fe.add_argument("--up", choices=["y", "z"], help="world vertical of BVH files (default y)")
+    fe.add_argument(
+        "--dtype",
+        choices=["float32", "float64"],
+        help="dtype of the feature arrays (default: the clip's, float64 for BVH and DeepMimic)",
+    )
+    fe.add_argument(
+        "--compress",
+        choices=["none", "zlib"],
+        default="none",
+        help="'none' (default): stored .npz entries, written at copying speed; 'zlib': ~20%% "
+        "smaller float64 files, but deflating costs more CPU than computing the features",
+    )
+    fe.add_argument(
+        "--skip-existing",
+        action="store_true",
+        help="leave out clips whose output exists (outputs are atomic: resumes a job)",
+    )
+    _job_options(fe)
     fe.set_defaults(func=cmd_features)
     return parser
 
