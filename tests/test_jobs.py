@@ -1,0 +1,220 @@
+"""The corpus job (dirinv._jobs, dirinv._tasks, the CLI's --workers/--dtype/--compress/
+--skip-existing): same bytes for any number of workers, failures isolated per file, atomic
+outputs that survive kill -9, and a resumable job."""
+
+from __future__ import annotations
+
+import functools
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dirinv
+from dirinv import _files, _jobs, _tasks, cli
+
+SAMPLES = dirinv.samples()
+
+
+def _corpus(folder: Path, copies: int = 2) -> Path:
+    """``copies`` copies of every bundled sample clip, plus a broken clip."""
+    folder.mkdir()
+    for k in range(copies):
+        for p in SAMPLES:
+            (folder / f"{k}_{p.name}").write_bytes(p.read_bytes())
+    return folder
+
+
+def _features_job(out: Path, **kw) -> _jobs.Job:
+    opts = dict(out_dir=out, **kw)
+    return _jobs.Job(
+        functools.partial(_tasks.features_file, **opts),
+        functools.partial(_tasks.features_targets, **opts),
+        clean=[out],
+    )
+
+
+def _tree(folder: Path) -> dict:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def crash_on_walk(path: Path) -> _jobs.FileResult:
+    """A per-file function whose worker dies on one file (spawned workers import this module)."""
+    if "walk" in Path(path).name:
+        os._exit(7)
+    return _jobs.FileResult(frames=1)
+
+
+def test_outputs_are_the_same_bytes_for_one_and_two_workers(tmp_path):
+    src = _corpus(tmp_path / "in")
+    paths = cli.collect_paths([src])
+    runs = {}
+    for n in (1, 2):
+        out = tmp_path / f"out{n}"
+        res = _jobs.run_job(_features_job(out), paths, workers=n)
+        assert [r.path for r in res] == [str(p) for p in paths]  # input order
+        assert all(r.error is None and r.frames > 0 for r in res)
+        runs[n] = _tree(out)
+    assert runs[1] == runs[2] and len(runs[1]) == len(paths)
+    # ... and the same as Features.save of the library call, stored (not deflated).
+    m = _tasks.read_clip(paths[0])
+    m.source = str(paths[0].resolve())
+    f = dirinv.features(m)
+    f.save(tmp_path / "lib.npz", compress=False)
+    assert (tmp_path / "lib.npz").read_bytes() == runs[1][paths[0].stem + ".npz"]
+
+
+def test_npz_entries_carry_a_fixed_date_and_the_chosen_compression(tmp_path):
+    arrays = {"a": np.arange(1000.0), "b": np.array("text")}
+    for compress, method in ((False, zipfile.ZIP_STORED), (True, zipfile.ZIP_DEFLATED)):
+        p = _files.atomic_savez(tmp_path / f"x{compress}", compress=compress, **arrays)
+        with zipfile.ZipFile(p) as z:
+            assert [i.date_time for i in z.infolist()] == [_files.ZIP_DATE] * 2
+            assert {i.compress_type for i in z.infolist()} == {method}
+        with np.load(p) as z:
+            assert np.array_equal(z["a"], arrays["a"]) and str(z["b"]) == "text"
+    first = (tmp_path / "xFalse.npz").read_bytes()
+    time.sleep(2.1)  # zip dates have a 2 s resolution: np.savez would differ now
+    _files.atomic_savez(tmp_path / "again.npz", compress=False, **arrays)
+    assert (tmp_path / "again.npz").read_bytes() == first
+
+
+def test_replacing_a_file_is_atomic_and_leaves_no_temporary(tmp_path):
+    p = _files.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
+    _files.atomic_savez(p, a=np.ones(3))
+    with np.load(p) as z:
+        assert z["a"].tolist() == [1.0, 1.0, 1.0]
+    assert [q.name for q in tmp_path.iterdir()] == ["x.npz"]
+
+
+def test_named_temporary_fallback_when_o_tmpfile_is_missing(tmp_path, monkeypatch):
+    monkeypatch.setattr(_files, "_O_TMPFILE", 0)
+    _files.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
+
+    def boom(*_a, **_k):
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(np.lib.format, "write_array", boom)
+    with pytest.raises(KeyboardInterrupt):
+        _files.atomic_savez(tmp_path / "y.npz", a=np.zeros(3))
+    assert [q.name for q in tmp_path.iterdir()] == ["x.npz"]
+
+
+def test_clean_temporaries_removes_only_dirinv_leftovers(tmp_path):
+    (tmp_path / ".a.npz.k3j2.dirinv-tmp").write_bytes(b"half")
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / ".b.npz.x.dirinv-tmp").write_bytes(b"half")
+    (tmp_path / ".keep.tmp").write_bytes(b"user's")
+    (tmp_path / "c.npz").write_bytes(b"user's")
+    removed = _files.clean_temporaries(tmp_path)
+    assert len(removed) == 2
+    assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == [".keep.tmp", "c.npz"]
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_a_bad_file_fails_alone(tmp_path, workers):
+    src = _corpus(tmp_path / "in", copies=1)
+    (src / "bad.txt").write_text('{"Loop": "wrap", "Frames": [[0.1, 1, 2]]}')
+    paths = cli.collect_paths([src])
+    res = _jobs.run_job(_features_job(tmp_path / "out"), paths, workers=workers)
+    bad = [r for r in res if r.error]
+    assert [Path(r.path).name for r in bad] == ["bad.txt"]
+    assert bad[0].error.startswith(str(src / "bad.txt"))
+    assert len(list((tmp_path / "out").iterdir())) == len(SAMPLES)
+
+
+def test_a_dying_worker_fails_its_file_only(tmp_path):
+    paths = [tmp_path / p.name for p in SAMPLES]
+    res = _jobs.run_job(_jobs.Job(crash_on_walk), paths, workers=2)
+    assert [Path(r.path).name for r in res if r.error] == ["humanoid3d_walk.txt"]
+    assert "worker process died" in next(r.error for r in res if r.error)
+    assert sum(r.frames for r in res) == len(SAMPLES) - 1
+
+
+def test_two_inputs_with_one_output_name_are_refused(tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    a.mkdir(), b.mkdir()
+    for d in (a, b):
+        (d / "walk.txt").write_bytes(SAMPLES[-1].read_bytes())
+    res = _jobs.run_job(_features_job(tmp_path / "out"), [a / "walk.txt", b / "walk.txt"])
+    assert res[0].error is None and "same output file as" in res[1].error
+
+
+def test_skip_existing_leaves_finished_outputs_alone(tmp_path, capsys):
+    src = _corpus(tmp_path / "in", copies=1)
+    out = tmp_path / "out"
+    assert cli.main(["features", str(src), "--out", str(out), "--workers", "1"]) == 0
+    done = out / f"0_{SAMPLES[0].stem}.npz"
+    stamp = done.stat().st_mtime_ns
+    (out / f"0_{SAMPLES[1].stem}.npz").unlink()
+    capsys.readouterr()
+    argv = ["features", str(src), "--out", str(out), "--skip-existing", "--workers", "1"]
+    assert cli.main(argv) == 0
+    io = capsys.readouterr()
+    assert io.out.split() == [str(out / f"0_{SAMPLES[1].stem}.npz")]
+    assert f"{len(SAMPLES) - 1} of {len(SAMPLES)} files skipped" in io.err
+    assert done.stat().st_mtime_ns == stamp
+
+
+def test_dtype_and_compress_options(tmp_path, capsys):
+    out = tmp_path / "out"
+    argv = ["features", str(SAMPLES[0]), "--out", str(out), "--dtype", "float32"]
+    assert cli.main(argv + ["--compress", "zlib"]) == 0
+    f = dirinv.Features.load(out / f"{SAMPLES[0].stem}.npz")
+    assert f["joint_vel"].dtype == np.float32
+    with zipfile.ZipFile(out / f"{SAMPLES[0].stem}.npz") as z:
+        assert {i.compress_type for i in z.infolist()} == {zipfile.ZIP_DEFLATED}
+    with pytest.raises(SystemExit) as e:
+        cli.main(["features", str(SAMPLES[0]), "--out", str(out), "--workers", "0"])
+    assert e.value.code == 2 and "--workers" in capsys.readouterr().err
+
+
+def test_analyze_with_two_workers_matches_one(capsys):
+    rows = {}
+    for n in ("1", "2"):
+        assert cli.main(["analyze", "--json", "--workers", n]) == 0
+        rows[n] = capsys.readouterr().out
+    assert rows["1"] == rows["2"] and len(json.loads(rows["1"])) == len(SAMPLES)
+
+
+def test_progress_shows_files_frames_per_second_and_eta():
+    prog = _jobs.Progress(4, "features", enabled=False, total_bytes=400)
+    assert "ETA --" in prog.line()
+    prog.step("a", frames=1000, nbytes=100)
+    line = prog.line()
+    assert "1/4 files" in line and "frames/s" in line and "ETA --" not in line
+    assert prog.eta() == pytest.approx((time.perf_counter() - prog.start) * 3, rel=0.2)
+
+
+def test_kill_9_leaves_only_complete_outputs_and_the_job_resumes(tmp_path):
+    src = _corpus(tmp_path / "in", copies=8)
+    out, ref = tmp_path / "out", tmp_path / "ref"
+    cmd = [sys.executable, "-m", "dirinv", "features", str(src), "--workers", "2", "--out"]
+    env = dict(os.environ, PYTHONPATH=str(Path(dirinv.__file__).parents[1]))
+    proc = subprocess.Popen(
+        cmd + [str(out)],
+        env=env,
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(out.glob("*.npz"))) < 3:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    left = sorted(out.iterdir())
+    assert 3 <= len(left) < 5 * 8, "the job should have been killed midway"
+    assert all(p.suffix == ".npz" and not p.name.startswith(".") for p in left)
+    for p in left:
+        dirinv.Features.load(p)  # complete and readable
+    subprocess.run(cmd + [str(out), "--skip-existing"], env=env, check=True, capture_output=True)
+    subprocess.run(cmd + [str(ref), "--workers", "1"], env=env, check=True, capture_output=True)
+    assert _tree(out) == _tree(ref)
