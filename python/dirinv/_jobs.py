@@ -269,7 +269,7 @@ def _on_dask(job: Job, todo: Todo, scheduler: str, emit: Emit) -> None:
 client.submit(run_one, job, i, p, pure=False) for i, p in todo
         ]
         where = {f.key: (i, p) for f, (i, p) in zip(futures, todo)}
-        for fut in as_completed(futures):
+        for fut in as_completed(futures, loop=client.loop):
             i, p = where[fut.key]
             try:
                 emit(fut.result())

@@ -2,8 +2,9 @@
 
 Each function takes a :class:`dask.array.Array` whose first axis is frames (any chunks along
 it; the other axes are made single chunks) and returns a lazy Dask array computed block by
-block with the NumPy API (``map_blocks``): the same values as the NumPy call on the whole
-array, bit for bit, on any chunking.
+block with the NumPy API (``map_blocks``): the values of the NumPy call on the whole array,
+on any chunking (to the last bit, which the Rust core's vector and scalar loops may round
+differently at block edges).
 
 Per-frame only (each output frame depends on its input frame alone): :func:`yaw_angle`,
 :func:`yaw_quat`, :func:`canonicalize`, :func:`clearance`, :func:`to_invariant`.
@@ -42,9 +43,11 @@ from ._yaw import yaw_angle as _yaw_angle
 from ._yaw import yaw_quat as _yaw_quat
 
 try:  # optional dependency: this module is the opt-in Dask layer
-    import dask.array as da
+    import dask.array as _dask_array
 except ImportError:  # pragma: no cover - exercised in an environment without dask
     raise ImportError('dirinv.dask needs Dask: pip install "dirinv[dask]"') from None
+
+da: Any = _dask_array  # partly typed: used as untyped
 
 __all__ = [
     "canonicalize",
@@ -76,12 +79,18 @@ def _frames(x: Any, name: str, width: int) -> Any:
     return a.rechunk({i: -1 for i in range(1, a.ndim)})
 
 
+def _aligned(b: np.ndarray) -> np.ndarray:
+    """A block as the Rust core takes it: C-contiguous and aligned (a block unpickled on a
+    distributed worker can be misaligned, which the core refuses)."""
+    return np.require(b, requirements=["C", "A"])
+
+
 def _per_frame(fn: Callable[..., Any], quat: Any, width: int, **kw: Any) -> Any:
     q = _frames(quat, "quat", 4)
     chunks = q.chunks[:-1] + (((width,),) if width else ())
     drop = () if width else (q.ndim - 1,)
     return da.map_blocks(
-        lambda b: fn(b, **kw), q, dtype=q.dtype, chunks=chunks, drop_axis=drop or None
+        lambda b: fn(_aligned(b), **kw), q, dtype=q.dtype, chunks=chunks, drop_axis=drop or None
     )
 
 
@@ -234,7 +243,7 @@ def to_invariant(
     q = q.rechunk({0: v.chunks[0]})
 
     def block(qb: np.ndarray, vb: np.ndarray) -> np.ndarray:
-        return _to_invariant(qb, vb, d, up=up, scalar_first=scalar_first)
+        return _to_invariant(_aligned(qb), _aligned(vb), d, up=up, scalar_first=scalar_first)
 
     return da.map_blocks(block, q, v, dtype=np.result_type(q.dtype, v.dtype), chunks=v.chunks)
 

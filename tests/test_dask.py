@@ -1,0 +1,173 @@
+"""dirinv on Dask: the corpus job on a real local cluster (a scheduler and two worker
+processes), byte for byte the local job, a killed worker's files retried and none lost or
+reported twice; dirinv.dask's array functions on any chunking; dask stays optional."""
+
+from __future__ import annotations
+
+import functools
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import dirinv
+from dirinv import _jobs, _tasks, cli
+
+SAMPLES = dirinv.samples()
+PER_FRAME = ["yaw_angle", "yaw_quat", "canonicalize", "clearance"]
+
+
+def _corpus(folder: Path, copies: int) -> list:
+    folder.mkdir()
+    for k in range(copies):
+        for p in SAMPLES:
+            (folder / f"{k}_{p.name}").write_bytes(p.read_bytes())
+    return cli.collect_paths([folder])
+
+
+def _job(out: Path) -> _jobs.Job:
+    return _jobs.Job(
+        functools.partial(_tasks.features_file, out_dir=out),
+        functools.partial(_tasks.features_targets, out_dir=out),
+        clean=[out],
+    )
+
+
+def _tree(folder: Path) -> dict:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+@pytest.fixture(scope="module")
+def cluster():
+    distributed = pytest.importorskip("distributed", reason='needs pip install "dirinv[dask]"')
+    pythonpath = str(Path(dirinv.__file__).parents[1])  # the dirinv under test, in the workers
+    old = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = pythonpath + (os.pathsep + old if old else "")
+    try:
+        with distributed.LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=40,
+        ) as c:
+            yield c
+    finally:
+        if old is None:
+            os.environ.pop("PYTHONPATH", None)
+        else:
+            os.environ["PYTHONPATH"] = old
+
+
+def test_cluster_job_is_the_local_job_byte_for_byte(tmp_path, cluster, capsys):
+    c = cluster
+    paths = _corpus(tmp_path / "in", copies=1)
+    (tmp_path / "in" / "bad.txt").write_text("{ not json")
+    paths = cli.collect_paths([tmp_path / "in"])
+    local = _jobs.run_job(_job(tmp_path / "local"), paths, workers=1)
+    argv = ["features", str(tmp_path / "in"), "--out", str(tmp_path / "dask")]
+    assert cli.main(argv + ["--scheduler", c.scheduler_address]) == 1  # the bad file
+    io = capsys.readouterr()
+    assert "bad.txt" in io.err and "1 of 6 files failed" in io.err
+    assert [Path(o).name for o in io.out.split()] == [
+        Path(o).name for r in local for o in r.outputs
+    ]
+    assert _tree(tmp_path / "dask") == _tree(tmp_path / "local")
+    assert sum(r.error is not None for r in local) == 1
+
+
+def test_a_killed_worker_is_retried_and_nothing_is_lost_or_twice(tmp_path, cluster):
+    c = cluster
+    paths = _corpus(tmp_path / "in", copies=6)
+    pids = [n.process.pid for n in c.workers.values()]
+    killed = []
+
+    def kill_one(outcome):
+        if not killed:
+            os.kill(pids[0], signal.SIGKILL)
+            killed.append(outcome.path)
+
+    res = _jobs.run_job(
+        _job(tmp_path / "dask"), paths, scheduler=c.scheduler_address, on_outcome=kill_one
+    )
+    assert killed
+    assert [r.path for r in res] == [str(p) for p in paths]
+    assert all(r.error is None for r in res), [r.error for r in res if r.error]
+    _jobs.run_job(_job(tmp_path / "local"), paths, workers=1)
+    assert _tree(tmp_path / "dask") == _tree(tmp_path / "local")
+    c.wait_for_workers(2, timeout=60)  # the nanny restarted it
+
+
+def test_array_functions_match_numpy_on_any_chunking(cluster):
+    da = pytest.importorskip("dask.array")
+    distributed = pytest.importorskip("distributed")
+    import dirinv.dask as dd
+
+    rng = np.random.default_rng(5)
+    q = rng.normal(size=(101, 4))
+    v = rng.normal(size=(101, 6, 3))
+    # On the cluster's workers: blocks travel pickled there (and may arrive unaligned).
+    lazy, want, what = [], [], []
+    for chunks in (2, 7, 101):
+        dq = da.from_array(q, chunks=(chunks, 4))
+        dv = da.from_array(v, chunks=(chunks, 3, 3))
+        for d in ("x", "-z", (0.3, -0.2, 0.9)):
+            for fn in PER_FRAME:
+                lazy.append(getattr(dd, fn)(dq, d, up="z"))
+                want.append(getattr(dirinv, fn)(q, d, up="z"))
+                what.append((fn, chunks, d))
+            lazy.append(dd.to_invariant(dq[:, None], dv, d))
+            want.append(dirinv.to_invariant(q[:, None], v, d))
+            what.append(("to_invariant", chunks, d))
+    with distributed.Client(cluster, set_as_default=False) as client:
+        got = client.compute(lazy, sync=True)
+    for g, w, case in zip(got, want, what):
+        # the core's vector and scalar loops may round the last bit differently
+        assert np.allclose(g, w, rtol=0, atol=1e-13), case
+
+
+def test_yaw_rate_and_velocity_are_right_across_chunk_boundaries():
+    da = pytest.importorskip("dask.array")
+    import dirinv.dask as dd
+
+    m = dirinv.read_motion(dirinv.sample_path("run"))
+    f = dirinv.features(m, direction="lateral")
+    r = m.lateral
+    gq = m.global_quat()
+    pos = m.global_positions(gq)
+    for chunks in (1, 3, 10):
+        rate = dd.yaw_rate(da.from_array(gq[:, 0], chunks=(chunks, 4)), r, m.frame_time)
+        assert np.allclose(rate.compute(), f["yaw_rate"], rtol=0, atol=1e-9)
+        vel = dd.velocity(da.from_array(pos, chunks=(chunks, -1, 3)), m.frame_time).compute()
+        assert np.allclose(vel, np.diff(pos, axis=0) / m.frame_time, rtol=0, atol=1e-12)
+
+
+def test_a_search_direction_is_refused_for_dask_arrays():
+    da = pytest.importorskip("dask.array")
+    import dirinv.dask as dd
+
+    q = da.from_array(np.tile([0.0, 0, 0, 1], (4, 1)), chunks=2)
+    with pytest.raises(ValueError, match="whole clip"):
+        dd.canonicalize(q, "auto")
+
+
+def test_dask_stays_optional():
+    code = (
+        "import sys; import dirinv; "
+        "assert not [m for m in sys.modules if m.split('.')[0] in ('dask', 'distributed')]; "
+        "sys.modules['dask'] = None; sys.modules['dask.array'] = None\n"
+        "try:\n    import dirinv.dask\nexcept ImportError as e:\n    print(e)\n"
+        "sys.modules['distributed'] = None\n"
+        "from dirinv import _jobs, _tasks\n"
+        "try:\n    _jobs.run_job(_jobs.Job(_tasks.analyze_file), [dirinv.samples()[0]], "
+        "scheduler='tcp://127.0.0.1:1')\nexcept ImportError as e:\n    print(e)\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    lines = res.stdout.splitlines()
+    assert len(lines) == 2 and all('pip install "dirinv[dask]"' in x for x in lines)
