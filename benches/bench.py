@@ -35,8 +35,10 @@ What it measures, in this order, all in the same process:
 4. Peak memory of one ``canonicalize_with_vectors`` call on a 1e7-frame float32 batch
    (``--quick``: 1e6), from the kernel's peak-RSS counter (reset through /proc/self/clear_refs)
    and tracemalloc: it should be the outputs plus a little.
-5. The motion-direction search (benches/bench_search.py) and BVH parsing
-   (benches/bench_bvh.py) benches, each ``run(quick) -> list[dict]``, when present.
+5. The motion-direction search (benches/bench_search.py), BVH parsing
+   (benches/bench_bvh.py) and corpus job (benches/bench_corpus.py: files/s, frames/s, MB/s
+   of ``dirinv features`` with 1 and 2 workers and a Dask LocalCluster, against compute-only
+   on one core) benches, each ``run(quick) -> list[dict]``, when present.
 
 ``--quick`` (CI smoke test) finishes in well under a minute. ``--json PATH`` writes every
 number. Threads: dirinv uses all cores (``dirinv.get_num_threads()``), torch its default,
@@ -648,6 +650,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         print("\n(d) BVH parsing (benches/bench_bvh.py)")
         print_rows(bvh)
 
+    corpus = other_bench("bench_corpus", quick, notes)
+    if corpus is not None:
+        print("\n(e) corpus job, dirinv features end to end (benches/bench_corpus.py)")
+        print_rows(corpus)
+
     elapsed = time.perf_counter() - start
     for n in notes:
         print(f"note: {n}")
@@ -667,6 +674,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                     "targets": targets,
                     "search": search,
                     "bvh": bvh,
+                    "corpus": corpus,
                     "notes": notes,
                     "seconds": elapsed,
                     "quick": quick,

@@ -1,0 +1,177 @@
+"""Corpus throughput of ``dirinv features``: files/s, frames/s and MB/s, in one run.
+
+The corpus is COPIES copies of the shared clips (``../shared/data/bvh/*.bvh`` and the
+DeepMimic clips of ``../shared/data/deepmimic``, not the character file) in a temporary
+folder. Rows, all on the same corpus and in the same process:
+
+- ``compute-only, 1 core``: read + features of every file in this process with one dirinv
+  thread, nothing written (the reference of every ratio);
+- ``job, 1 worker`` (in this process, its default dirinv threads, writes overlapped by a
+  writer thread) / ``job, 2 workers``: :func:`dirinv._jobs.run_job` end to end (read,
+  compute, write ``.npz``), stored entries (``--compress none``, the CLI default), and
+  ``2 workers, zlib`` for the cost of deflating;
+- ``dask LocalCluster 2x1``: the same job on ``dask.distributed.LocalCluster(n_workers=2,
+  threads_per_worker=1)`` (when dask is installed), cluster start-up not counted.
+
+MB are input megabytes (1e6 bytes); ``x_compute`` = frames/s over the compute-only row.
+Target: 2 workers end to end >= 1.6x compute-only on one core. Every job's outputs are
+checked to be byte-identical to the 1-worker job's.
+
+    python benches/bench_corpus.py [--quick] [--json out.json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import os
+import shutil
+import sys
+import tempfile
+import time
+from pathlib import Path
+from typing import Any, Dict, List, Optional
+
+SHARED = Path(os.environ.get("DIRINV_SHARED") or Path(__file__).parents[1] / ".." / "shared")
+DATA = SHARED / "data"
+
+
+def _clips() -> List[Path]:
+    bvh = sorted((DATA / "bvh").glob("*.bvh"))
+    dm = [p for p in sorted((DATA / "deepmimic").glob("*.txt")) if "character" not in p.name]
+    dm = [p for p in dm if not p.name.upper().startswith("LICENSE")]
+    return bvh + dm
+
+
+def make_corpus(folder: Path, copies: int) -> List[Path]:
+    clips = _clips()
+    if not clips:
+        raise SystemExit(f"no clips in {DATA}")
+    folder.mkdir(parents=True, exist_ok=True)
+    out = []
+    for k in range(copies):
+        for p in clips:
+            q = folder / f"{k:03d}_{p.name}"
+            shutil.copyfile(p, q)
+            out.append(q)
+    return sorted(out)
+
+
+def _digest(folder: Path) -> Dict[str, bytes]:
+    return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def run(quick: bool) -> List[Dict[str, Any]]:
+    """One row per configuration (see the module docstring), then a target row."""
+    import dirinv
+    from dirinv import _jobs, _tasks
+
+    copies = 4 if quick else 40
+    rows: List[Dict[str, Any]] = []
+    tmp = Path(tempfile.mkdtemp(prefix="dirinv-bench-corpus-"))
+    threads = dirinv.get_num_threads()
+    try:
+        paths = make_corpus(tmp / "in", copies)
+        mb = sum(p.stat().st_size for p in paths) / 1e6
+
+        def row(config: str, seconds: float, frames: int, **extra: Any) -> Dict[str, Any]:
+            r = {
+                "config": config,
+                "files": len(paths),
+                "frames": frames,
+                "mb": round(mb, 1),
+                "seconds": seconds,
+                "files_per_s": len(paths) / seconds,
+                "frames_per_s": frames / seconds,
+                "mb_per_s": mb / seconds,
+            }
+            r.update(extra)
+            rows.append(r)
+            return r
+
+        dirinv.set_num_threads(1)
+        t0 = time.perf_counter()
+        frames = 0
+        for p in paths:
+            res = _tasks.features_file(p, out_dir=tmp / "unused")
+            frames += res.frames
+        base = row("compute-only, 1 core", time.perf_counter() - t0, frames)
+
+        def job(config: str, out: Path, **kw: Any) -> None:
+            compress = kw.pop("compress", False)
+            j = _jobs.Job(
+                functools.partial(_tasks.features_file, out_dir=out),
+                functools.partial(_tasks.features_targets, out_dir=out),
+                compress=compress,
+            )
+            t0 = time.perf_counter()
+            res = _jobs.run_job(j, paths, **kw)
+            dt = time.perf_counter() - t0
+            bad = [r.error for r in res if r.error]
+            if bad:
+                raise RuntimeError(f"{config}: {bad[0]}")
+            out_mb = sum(p.stat().st_size for p in out.iterdir()) / 1e6
+            same = None if out == tmp / "w1" else _digest(out) == _digest(tmp / "w1")
+            row(
+                config,
+                dt,
+                sum(r.frames for r in res),
+                out_mb=round(out_mb, 1),
+                same_bytes_as_1_worker=same,
+            )
+            if out != tmp / "w1":
+                shutil.rmtree(out)
+
+        dirinv.set_num_threads(threads)  # the job's own threads: the user's default here
+        job("job, 1 worker (this process)", tmp / "w1", workers=1)
+        job("job, 2 workers", tmp / "w2", workers=2)
+        job("job, 2 workers, zlib", tmp / "z2", workers=2, compress=True)
+        try:
+            import distributed
+        except ImportError:
+            distributed = None
+        if distributed is not None:
+            with distributed.LocalCluster(
+                n_workers=2,
+                threads_per_worker=1,
+                processes=True,
+                host="127.0.0.1",
+                dashboard_address=None,
+                silence_logs=40,
+            ) as cluster:
+                job("dask LocalCluster 2x1", tmp / "dk", scheduler=cluster.scheduler_address)
+        for r in rows:
+            r["x_compute"] = r["frames_per_s"] / base["frames_per_s"]
+        two = next(r for r in rows if r["config"] == "job, 2 workers")
+        rows.append(
+            {
+                "config": "target: 2 workers end to end >= 1.6x compute-only 1 core",
+                "x_compute": two["x_compute"],
+                "met": bool(two["x_compute"] >= 1.6),
+            }
+        )
+    finally:
+        dirinv.set_num_threads(threads)
+        shutil.rmtree(tmp, ignore_errors=True)
+    return rows
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="a small corpus (CI smoke test)")
+    ap.add_argument("--json", type=Path, help="write the rows to this JSON file")
+    args = ap.parse_args(argv)
+    rows = run(args.quick)
+    for r in rows:
+        print(
+            "  ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}" for k, v in r.items())
+        )
+    if args.json:
+        args.json.write_text(json.dumps(rows, indent=1))
+        print(f"wrote {args.json}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
