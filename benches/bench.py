@@ -36,9 +36,11 @@ What it measures, in this order, all in the same process:
    (``--quick``: 1e6), from the kernel's peak-RSS counter (reset through /proc/self/clear_refs)
    and tracemalloc: it should be the outputs plus a little.
 5. The motion-direction search (benches/bench_search.py), BVH parsing
-   (benches/bench_bvh.py), dirinv.torch (benches/bench_torch.py, when torch is importable)
-   and the HumanML3D features (benches/bench_humanml3d.py)
-   benches, each ``run(quick) -> list[dict]``, when present.
+   (benches/bench_bvh.py), dirinv.torch (benches/bench_torch.py, when torch is importable),
+   the HumanML3D features (benches/bench_humanml3d.py) and the corpus job
+   (benches/bench_corpus.py: files/s, frames/s, MB/s of ``dirinv features`` with 1 and 2
+   workers and a Dask LocalCluster, against compute-only on one core) benches, each
+   ``run(quick) -> list[dict]``, when present.
 
 ``--quick`` (CI smoke test) finishes in well under a minute. ``--json PATH`` writes every
 number. Threads: dirinv uses all cores (``dirinv.get_num_threads()``), torch its default,
@@ -658,6 +660,11 @@ def main(argv: Optional[List[str]] = None) -> int:
         print("\n(f) HumanML3D 263-dim features (benches/bench_humanml3d.py)")
         print_rows(hml3d)
 
+    corpus = other_bench("bench_corpus", quick, notes)
+    if corpus is not None:
+        print("\n(g) corpus job, dirinv features end to end (benches/bench_corpus.py)")
+        print_rows(corpus)
+
     elapsed = time.perf_counter() - start
     for n in notes:
         print(f"note: {n}")
@@ -679,6 +686,7 @@ def main(argv: Optional[List[str]] = None) -> int:
                     "bvh": bvh,
                     "torch": torch_rows,
                     "humanml3d": hml3d,
+                    "corpus": corpus,
                     "notes": notes,
                     "seconds": elapsed,
                     "quick": quick,

@@ -30,13 +30,14 @@ LAYERS = {
     6: ["_yaw"],
     7: [
         "_feature_set", "_features", "_reconstruct", "io", "io.*", "plot", "plot.*",
-        "humanml3d", "humanml3d.*", "torch", "torch.*",
+        "humanml3d", "humanml3d.*", "torch", "torch.*", "_jobs",
     ],
-    8: ["cli", "__main__"],
-    9: ["__init__"],
+    8: ["_tasks", "dask"],
+    9: ["cli", "__main__"],
+    10: ["__init__"],
 }
 #: Imported inside functions on purpose: optional dependencies and on-demand modules.
-OPTIONAL = {"matplotlib", "mpl_toolkits", "scipy", "torch", "dask", "smplx"}
+OPTIONAL = {"matplotlib", "mpl_toolkits", "scipy", "torch", "dask", "distributed", "smplx"}
 ON_DEMAND = {"plot"}  # dirinv.plot: only when a plot is asked for
 
 

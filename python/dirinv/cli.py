@@ -18,90 +18,39 @@ Examples
   dirinv analyze ../shared/data --plot plots
   dirinv features clips/ --direction auto --kind dim --out features/
   dirinv features joints/ --kind hml3d --mode legacy --out HumanML3D/
+  dirinv features amass/ --kind hml3d --model smplh/model.npz --out HumanML3D/
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import json
-import math
 import os
 import sys
-import time
-import zipfile
 from pathlib import Path
-from typing import Any, Dict, Iterable, List, Optional, Sequence
-
-import numpy as np
+from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence
 
 from ._core import __version__
 from ._direction import SEARCHES, parse_direction_spec
-from ._features import features
-from ._files import atomic_save_npy
+from ._jobs import Job, Outcome, Progress, run_job
 from ._samples import samples
-from ._yaw import clearance
-from .humanml3d import features as hml3d_features
-from .humanml3d import recover_joints
-from .io import read_amass, read_motion
-from .io.amass import humanml3d_joints, is_amass_npz
-from .motion import Motion
-from .search import motion_direction
+from ._tasks import (
+    HML3D_READERS,
+    analyze_file,
+    features_file,
+    features_targets,
+    hml3d_file,
+    hml3d_targets,
+)
+from ._tasks import analyze_motion as analyze_motion  # the per-clip report, public here too
+from ._tasks import is_character_file as _is_character_file
+from ._tasks import is_motion_npz as _is_motion_npz
 
 MOTION_SUFFIXES = (".bvh", ".txt", ".json", ".npz")
 
 
-def _read_joints_npy(path: Path, model: Optional[Path]) -> np.ndarray:
-    """A HumanML3D ``joints/*.npy`` file: (T, 22, 3), or (T, >= 22, 3) cut to 22 as HumanML3D
-    does (``[:, :22]``); ``model`` is not needed."""
-    try:
-        arr = np.load(path, allow_pickle=False)
-    except (ValueError, EOFError):  # NumPy's message for a non-.npy file talks about pickles
-        raise ValueError(f"{path}: not a NumPy .npy array file") from None
-    if arr.ndim == 3 and arr.shape[1] > 22 and arr.shape[2] == 3:
-        arr = arr[:, :22]
-    return np.asarray(arr)
-
-
-def _read_amass_joints(path: Path, model: Optional[Path]) -> np.ndarray:
-    """An AMASS ``.npz`` clip as HumanML3D makes its joints: the user's body model, 10 betas,
-    every ``int(fps / 20)``-th frame, its Z-up to Y-up axis change (:func:`humanml3d_joints`)."""
-    if model is None:
-        raise ValueError(
-            f"{path}: an AMASS clip needs --model (the SMPL-H or SMPL-X body-model .npz) for "
-            "its joints; dirinv never ships or downloads one"
-        )
-    return humanml3d_joints(read_amass(path, model=model, num_betas=10))
-
-
-#: Readers of ``--kind hml3d`` by file suffix: each gives a clip's (T, 22, 3) Y-up joints in
-#: SMPL order; the one hook for new inputs.
-HML3D_READERS = {".npy": _read_joints_npy, ".npz": _read_amass_joints}
-
-
 # ----------------------------------------------------------------------------- files
-
-
-def _is_character_file(path: Path) -> bool:
-    """DeepMimic character (skeleton) files sit beside clips; they are not motions."""
-    if path.suffix.lower() == ".bvh":
-        return False
-    try:
-        with open(path, encoding="utf-8", errors="replace") as f:
-            head = f.read(4096)
-    except OSError:
-        return False
-    return '"Skeleton"' in head and '"Frames"' not in head
-
-
-def _is_motion_npz(path: Path) -> bool:
-    """AMASS clips and saved Motions; not feature files, nor AMASS's ``shape.npz``."""
-    if is_amass_npz(path):
-        return True
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            return "format" in z.files and str(z["format"]).startswith("dirinv.Motion/")
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
-        return False
 
 
 def collect_paths(
@@ -141,50 +90,36 @@ def collect_paths(
     return unique
 
 
-class Progress:
-    """A one-line progress bar on stderr (only when stderr is a terminal)."""
+def _report(prog: Progress) -> Callable[[Outcome], None]:
+    """Prints a failed file's one line on stderr as soon as it is known."""
 
-    def __init__(self, total: int, what: str, enabled: Optional[bool] = None):
-        self.total = total
-        self.what = what
-        self.done = 0
-        self.start = time.perf_counter()
-        self.enabled = sys.stderr.isatty() if enabled is None else enabled
+    def report(o: Outcome) -> None:
+        if o.error is not None:
+            lead = "\n" if prog.enabled and prog.done > 1 else ""
+            print(f"{lead}error: {o.error}", file=sys.stderr)
 
-    def step(self, label: str) -> None:
-        self.done += 1
-        if not self.enabled or self.total <= 1:
-            return
-        width = 28
-        filled = int(width * self.done / self.total)
-        bar = "#" * filled + "-" * (width - filled)
-        el = time.perf_counter() - self.start
-        sys.stderr.write(
-            f"\r{self.what} [{bar}] {self.done}/{self.total} {el:5.1f}s {label[:40]:40s}"
-        )
-        if self.done == self.total:
-            sys.stderr.write("\n")
-        sys.stderr.flush()
+    return report
 
 
-def _read(path: Path, up: Optional[str]) -> Motion:
-    if _is_character_file(path):
-        raise ValueError(f"{path}: a DeepMimic character file, not a motion clip")
-    if up is not None and path.suffix.lower() == ".bvh":
-        return read_motion(path, up=up)
-    return read_motion(path)
+def _run(job: Job, paths: Sequence[Path], what: str, args: argparse.Namespace) -> List[Outcome]:
+    """The job over ``paths`` with the --workers / --scheduler / --skip-existing asked for."""
+    prog = Progress(len(paths), what, total_bytes=sum(_size(p) for p in paths))
+    return run_job(
+        job,
+        paths,
+        workers=args.workers,
+        scheduler=args.scheduler,
+        skip_existing=getattr(args, "skip_existing", False),
+        progress=prog,
+        on_outcome=_report(prog),
+    )
 
 
-def _report_failure(path: Path, err: BaseException, prog: Progress) -> None:
-    """One line on stderr: the file and the reason (the reason names the line if it can)."""
-    if isinstance(err, OSError) and err.strerror:
-        text = err.strerror[:1].lower() + err.strerror[1:]  # "no such file or directory"
-    else:
-        text = str(err) or type(err).__name__
-    where = str(path)
-    msg = text if text.startswith(where) else f"{where}: {text}"
-    lead = "\n" if prog.enabled and prog.done else ""
-    print(f"{lead}error: {msg}", file=sys.stderr)
+def _size(path: Path) -> int:
+    try:
+        return path.stat().st_size
+    except OSError:
+        return 0
 
 
 def _make_dir(path: Path, flag: str) -> bool:
@@ -203,38 +138,6 @@ def _fmt_vec(v: Iterable[float]) -> str:
 
 
 # ----------------------------------------------------------------------------- analyze
-
-
-def analyze_motion(motion: Any, min_clearance_deg: float = 30.0) -> Dict[str, Any]:
-    """The per-clip report of ``dirinv analyze`` as a JSON-ready dict (angles in degrees)."""
-    row: Dict[str, Any] = {
-        "clip": Path(motion.source).name if motion.source else motion.name,
-        "source": motion.source,
-        "frames": motion.num_frames,
-        "duration_s": round(motion.duration, 6),
-        "fps": round(1.0 / motion.frame_time, 6),
-        "up": motion.up,
-        "facing": list(motion.facing),
-        "lateral": list(motion.lateral),
-    }
-    for axis in "xyz":
-        c = clearance(motion, axis)
-        row[f"clearance_{axis}_deg"] = float(np.degrees(np.min(c)))
-    row["clearance_facing_deg"] = float(np.degrees(np.min(clearance(motion, motion.facing))))
-    auto = motion_direction(motion, method="auto", min_clearance=math.radians(min_clearance_deg))
-    exact = motion_direction(motion, method="exact")
-    row["auto"] = {
-        "direction": [float(c) for c in auto.direction],
-        "clearance_deg": float(np.degrees(auto.clearance)),
-        "rule": str(getattr(auto, "rule", "")),
-    }
-    row["exact"] = {
-        "direction": [float(c) for c in exact.direction],
-        "clearance_deg": float(np.degrees(exact.clearance)),
-        "worst_frame": int(exact.worst_frame),
-    }
-    row["facing_near_singular"] = row["clearance_facing_deg"] < min_clearance_deg
-    return row
 
 
 def _print_table(rows: List[Dict[str, Any]], min_clearance_deg: float) -> None:
@@ -263,22 +166,6 @@ def _print_table(rows: List[Dict[str, Any]], min_clearance_deg: float) -> None:
     )
 
 
-def _plots(motion: Any, path: Path, out_dir: Path, row: Dict[str, Any]) -> Dict[str, str]:
-    """The three PNGs of one clip (sphere, clearance, features), as ``{kind: path}``."""
-    from .plot import plot_report  # on demand: matplotlib is optional
-
-    auto = np.array(row["auto"]["direction"])
-    exact = np.array(row["exact"]["direction"])
-    paths = plot_report(
-        motion,
-        out_dir,
-        name=path.stem,
-        directions={"facing": "facing", "lateral": "lateral", "auto": auto, "optimum": exact},
-        dim_direction=auto,
-    )
-    return {k: str(v) for k, v in paths.items()}
-
-
 def cmd_analyze(args: argparse.Namespace) -> int:
     if not 0.0 <= args.min_clearance <= 90.0:
         print(
@@ -292,19 +179,12 @@ def cmd_analyze(args: argparse.Namespace) -> int:
     if not paths:
         print("error: no motion files found", file=sys.stderr)
         return 2
-    rows, failures = [], 0
-    prog = Progress(len(paths), "analyze")
-    for p in paths:
-        try:
-            m = _read(p, args.up)
-            row = analyze_motion(m, args.min_clearance)
-            if args.plot is not None:
-                row["plots"] = _plots(m, p, args.plot, row)
-            rows.append(row)
-        except Exception as e:  # noqa: BLE001 - one bad file must not stop the rest
-            failures += 1
-            _report_failure(p, e, prog)
-        prog.step(p.name)
+    compute = functools.partial(
+        analyze_file, min_clearance=args.min_clearance, up=args.up, plot_dir=args.plot
+    )
+    outcomes = _run(Job(compute), paths, "analyze", args)
+    rows = [o.row for o in outcomes if o.error is None]
+    failures = sum(o.error is not None for o in outcomes)
     if args.json:
         print(json.dumps(rows, indent=2))
     elif rows:
@@ -319,21 +199,6 @@ def cmd_analyze(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------- features
-
-
-def _hml3d_one(path: Path, args: argparse.Namespace, out_dir: Path) -> Path:
-    """One clip of ``--kind hml3d``: HumanML3D's two files, named as its own output."""
-    reader = HML3D_READERS.get(path.suffix.lower())
-    if reader is None:
-        known = ", ".join(sorted(HML3D_READERS))
-        raise ValueError(
-            f"{path}: --kind hml3d reads joint files ({known}: .npy (T, 22, 3) Y-up positions "
-            "in SMPL order, or AMASS .npz clips with --model)"
-        )
-    vecs = hml3d_features(reader(path, args.model), mode=args.mode or "legacy")
-    target = out_dir / "new_joint_vecs" / f"{path.stem}.npy"
-    atomic_save_npy(out_dir / "new_joints" / f"{path.stem}.npy", recover_joints(vecs))
-    return atomic_save_npy(target, vecs)
 
 
 def _features_usage_error(args: argparse.Namespace) -> Optional[str]:
@@ -387,24 +252,38 @@ def cmd_features(args: argparse.Namespace) -> int:
     out_dir: Path = args.out
     if not _make_dir(out_dir, "--out"):
         return 2
-    failures = 0
-    prog = Progress(len(paths), "features")
-    written = []
-    for p in paths:
-        try:
-            if hml3d:
-                written.append(_hml3d_one(p, args, out_dir))
-            else:
-                m = _read(p, args.up)
-                m.source = str(p.resolve())  # provenance that still means something elsewhere
-                f = features(m, direction=args.direction, kind=args.kind, rotation=args.rotation)
-                written.append(f.save(out_dir / f"{p.stem}.npz"))
-        except Exception as e:  # noqa: BLE001
-            failures += 1
-            _report_failure(p, e, prog)
-        prog.step(p.name)
-    for w in written:
-        print(w)
+    compute: Callable[..., Any]
+    targets: Callable[..., Any]
+    options: Dict[str, Any]
+    if hml3d:
+        options = dict(out_dir=out_dir, mode=args.mode, model=args.model)
+        compute, targets = hml3d_file, hml3d_targets
+        clean = [out_dir / "new_joint_vecs", out_dir / "new_joints"]
+    else:
+        options = dict(
+            out_dir=out_dir,
+            direction=args.direction,
+            kind=args.kind,
+            rotation=args.rotation,
+            up=args.up,
+            dtype=args.dtype,
+        )
+        compute, targets = features_file, features_targets
+        clean = [out_dir]
+    job = Job(
+        functools.partial(compute, **options),
+        functools.partial(targets, **options),
+        compress=args.compress == "zlib",
+        clean=clean,
+    )
+    outcomes = _run(job, paths, "features", args)
+    for o in outcomes:
+        if o.error is None and not o.skipped:
+            print(*o.outputs, sep="\n")
+    skipped = sum(o.skipped for o in outcomes)
+    if skipped:
+        print(f"{skipped} of {len(paths)} files skipped: outputs already there", file=sys.stderr)
+    failures = sum(o.error is not None for o in outcomes)
     if failures:
         print(f"{failures} of {len(paths)} files failed", file=sys.stderr)
         return 1
@@ -412,6 +291,33 @@ def cmd_features(args: argparse.Namespace) -> int:
 
 
 # ----------------------------------------------------------------------------- main
+
+
+def _workers(text: str) -> int:
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected a number of processes >= 1, got {text!r}")
+    return n
+
+
+def _job_options(p: argparse.ArgumentParser) -> None:
+    p.add_argument(
+        "--workers",
+        type=_workers,
+        default=None,
+        metavar="N",
+        help=f"worker processes (default: every core, {os.cpu_count()} here); output bytes "
+        "do not depend on N",
+    )
+    p.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="run on a dask.distributed cluster (e.g. tcp://host:8786; pip install "
+        '"dirinv[dask]"); the workers must see the same paths',
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -440,6 +346,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="clearance the 'auto' rule requires, and the flag threshold (default 30)",
     )
     an.add_argument("--up", choices=["y", "z"], help="world vertical of BVH files (default y)")
+    _job_options(an)
     an.set_defaults(func=cmd_analyze)
 
     fe = sub.add_parser(
@@ -461,7 +368,8 @@ def build_parser() -> argparse.ArgumentParser:
         default="dim",
         choices=["gf", "dif", "dim", "hml3d"],
         help="dirinv's feature sets, or hml3d: HumanML3D's 263-d vectors of (T, 22, 3) joint "
-        ".npy files, written as <out>/new_joint_vecs/NAME.npy and <out>/new_joints/NAME.npy",
+        ".npy files or AMASS .npz clips (with --model), written as "
+        "<out>/new_joint_vecs/NAME.npy and <out>/new_joints/NAME.npy",
     )
     fe.add_argument(
         "--mode",
@@ -476,6 +384,24 @@ def build_parser() -> argparse.ArgumentParser:
     )
     fe.add_argument("--rotation", default="quat", choices=["quat", "6d"])
     fe.add_argument("--up", choices=["y", "z"], help="world vertical of BVH files (default y)")
+    fe.add_argument(
+        "--dtype",
+        choices=["float32", "float64"],
+        help="dtype of the feature arrays (default: the clip's, float64 for BVH and DeepMimic)",
+    )
+    fe.add_argument(
+        "--compress",
+        choices=["none", "zlib"],
+        default="none",
+        help="'none' (default): stored .npz entries, written at copying speed; 'zlib': ~20%% "
+        "smaller float64 files, but deflating costs more CPU than computing the features",
+    )
+    fe.add_argument(
+        "--skip-existing",
+        action="store_true",
+        help="leave out clips whose output exists (outputs are atomic: resumes a job)",
+    )
+    _job_options(fe)
     fe.set_defaults(func=cmd_features)
     return parser
 
