@@ -8,6 +8,7 @@ import re
 
 import numpy as np
 import pytest
+from helpers import random_quats
 
 import dirinv
 from dirinv import _core
@@ -463,3 +464,16 @@ def test_row_error_carries_its_fields():
     msg, arg, row, kind = info.value.args
     assert (msg, arg, row, kind) == ("quat[3] has zero norm", "quat", 3, "zero norm")
     assert isinstance(info.value, ValueError)
+
+
+def test_misaligned_arrays_are_copied_not_refused():
+    """A float64 array at an odd address (as a block received over a network can be)."""
+    raw = np.zeros(10 * 4 * 8 + 1, dtype=np.uint8)
+    q = raw[1:].view(np.float64).reshape(10, 4)
+    q[:] = random_quats(np.random.default_rng(5), (10,))
+    v = raw.copy()[1:].view(np.float64)[:30].reshape(10, 3)
+    assert not q.flags.aligned and not v.flags.aligned
+    aligned = q.copy()
+    np.testing.assert_array_equal(dirinv.canonicalize(q), dirinv.canonicalize(aligned))
+    np.testing.assert_array_equal(dirinv.to_invariant(q, v), dirinv.to_invariant(aligned, v.copy()))
+    np.testing.assert_array_equal(dirinv.rotate(q, v), dirinv.rotate(aligned, v.copy()))

@@ -25,7 +25,8 @@ _FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
 def floats(x: Any, name: str, last: int) -> np.ndarray:
     """:func:`float_array` with a fast path for float32/float64 arrays of the right shape."""
     if type(x) is np.ndarray and x.dtype in _FLOATS and x.ndim and x.shape[-1] == last:
-        return x
+        if x.flags.aligned:
+            return x
     return float_array(x, name, last)
 
 

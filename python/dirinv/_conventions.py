@@ -90,8 +90,8 @@ def parse_direction(direction: Any, what: str = "direction") -> Vector3:
 def float_array(x: Any, name: str, last: int) -> np.ndarray:
     """``x`` as a float32/float64 array of shape (..., last); other numbers become float64.
 
-    The array is returned as given when it already is float32/float64 (no copy); callers make
-    it contiguous where the core needs it.
+    The array is returned as given when it already is float32/float64 and aligned (no copy;
+    a misaligned one is copied); callers make it contiguous where the core needs it.
     """
     if isinstance(x, np.ndarray) and x.dtype in (np.float32, np.float64):
         arr = x
@@ -111,6 +111,8 @@ def float_array(x: Any, name: str, last: int) -> np.ndarray:
             )
     if arr.ndim == 0 or arr.shape[-1] != last:
         raise ValueError(f"Expected `{name}` to have shape (..., {last}), got {arr.shape}.")
+    if not arr.flags.aligned:  # e.g. a block received over a network: the core needs alignment
+        arr = arr.copy()
     return arr
 
 
