@@ -61,6 +61,7 @@ def test_full_skeleton_read(tmp_path, models, J):
 
 @pytest.mark.parametrize("J", [52, 55])
 def test_full_skeleton_equals_smplx(tmp_path, models, J):
+    pytest.importorskip("torch", reason="pip install 'dirinv[smplx]' (smplx, torch)")
     smplx = pytest.importorskip("smplx", reason="pip install 'dirinv[smplx]' (smplx, torch)")
     import torch
 

@@ -159,8 +159,8 @@ def test_body_model_can_be_built_in_memory():
 
 
 def _smplx_model(path, J, dtype):
+    pytest.importorskip("torch", reason="pip install 'dirinv[smplx]' (smplx, torch)")
     smplx = pytest.importorskip("smplx", reason="pip install 'dirinv[smplx]' (smplx, torch)")
-    import torch  # noqa: F401  (smplx needs it)
 
     kw = dict(model_path=str(path), ext="npz", use_pca=False, flat_hand_mean=True, num_betas=16)
     return smplx.SMPLH(**kw, dtype=dtype) if J == 52 else smplx.SMPLX(**kw, dtype=dtype)
@@ -216,6 +216,7 @@ def test_joints_equal_smplx_lbs_exactly_in_float64(models, J):
     """smplx's lbs on the same rotation matrices (no Rodrigues epsilon): 1e-9."""
     import torch
 
+    pytest.importorskip("torch", reason="pip install 'dirinv[smplx]' (smplx, torch)")
     smplx = pytest.importorskip("smplx")
     model = _smplx_model(models[J], J, torch.float64)
     rng = np.random.default_rng(7)

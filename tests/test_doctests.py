@@ -26,6 +26,8 @@ def _import(name):
         pytest.importorskip("matplotlib")
     if name.startswith("dirinv.torch"):
         pytest.importorskip("torch", reason="dirinv.torch needs PyTorch")
+    if name == "dirinv.dask":
+        pytest.importorskip("distributed", reason='dirinv.dask needs pip install "dirinv[dask]"')
     return importlib.import_module(name)
 
 
