@@ -89,7 +89,8 @@ def rotate(
     dtype = result_dtype(q, v)
     qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
     res = check_out(out, full + (3,), dtype)
-    qq, vv = apart(qq, res), apart(vv, res)
+    if out is not None:  # a fresh output shares memory with nothing
+        qq, vv = apart(qq, res), apart(vv, res)
     with Rows(quat=(padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
         _core.rotate(qq.reshape(-1), vv.reshape(-1), k, parse_flag(scalar_first), res.reshape(-1))
     return res

@@ -53,7 +53,9 @@ def _rows_call(fn: Any, quat: Any, direction: Any, up: Any, scalar_first: Any, w
     batch = q.shape[:-1]
     shape = batch + ((width,) if width else ())
     res = check_out(out, shape, q.dtype)
-    qc = apart(np.ascontiguousarray(q), res)
+    qc = np.ascontiguousarray(q)
+    if out is not None:  # a fresh output shares memory with nothing
+        qc = apart(qc, res)
     try:
         fn(qc.reshape(-1), d, up, sf, res.reshape(-1))
     except _core.RowError as e:
@@ -264,7 +266,8 @@ def to_invariant(
     dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
     qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
     res = check_out(out, full + (3,), dtype)
-    qq, vv = apart(qq, res), apart(vv, res)
+    if out is not None:  # a fresh output shares memory with nothing
+        qq, vv = apart(qq, res), apart(vv, res)
     try:
         _core.to_invariant(qq.reshape(-1), vv.reshape(-1), k, d, up, sf, res.reshape(-1))
     except _core.RowError as e:
@@ -332,8 +335,10 @@ def canonicalize_with_vectors(
         ov = check_out(out[1], v.shape, dtype, "out[1]")
         if np.may_share_memory(oq, ov):
             raise ValueError("`out[0]` and `out[1]` must not overlap.")
-    qc = apart(np.ascontiguousarray(q, dtype=dtype), oq, ov)
-    vc = apart(np.ascontiguousarray(v, dtype=dtype), oq, ov)
+    qc = np.ascontiguousarray(q, dtype=dtype)
+    vc = np.ascontiguousarray(v, dtype=dtype)
+    if out is not None:  # fresh outputs share memory with nothing
+        qc, vc = apart(qc, oq, ov), apart(vc, oq, ov)
     try:
         _core.canonicalize_with_vectors(
             qc.reshape(-1), vc.reshape(-1), k, d, up, sf, oq.reshape(-1), ov.reshape(-1)
