@@ -25,8 +25,6 @@
 
 use core::fmt;
 
-use glam::{DQuat, DVec3};
-
 mod frames;
 mod header;
 mod lexer;
@@ -157,22 +155,6 @@ pub fn parse(data: &[u8]) -> Result<Bvh, ParseError> {
     let mut lx = lexer::Lexer::new(data);
     let h = header::parse_header(&mut lx)?;
     frames::parse_frames(data, &lx, h)
-}
-
-/// The local rotation given by rotation channels `(axis, degrees)` applied in order
-/// (intrinsic): `R(c1) * R(c2) * ...`. Exposed for tests and for writers.
-#[must_use]
-pub fn euler_to_quat(rotations: &[(u8, f64)]) -> [f64; 4] {
-    let mut q = DQuat::IDENTITY;
-    for &(a, deg) in rotations {
-        let axis = match a {
-            0 => DVec3::X,
-            1 => DVec3::Y,
-            _ => DVec3::Z,
-        };
-        q *= DQuat::from_axis_angle(axis, deg.to_radians());
-    }
-    [q.x, q.y, q.z, q.w]
 }
 
 #[cfg(test)]

@@ -1,4 +1,5 @@
 use super::*;
+use glam::DQuat;
 
 const SMALL: &str = "HIERARCHY\nROOT Hips\n{\n  OFFSET 1 2 3\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n  JOINT Chest\n  {\n    OFFSET 0 10 0\n    CHANNELS 3 Xrotation Yrotation Zrotation\n    End Site\n    {\n      OFFSET 0 5 0\n    }\n  }\n}\nMOTION\nFrames: 2\nFrame Time: 0.5\n1 2 3 90 0 0 0 0 0\n4 5 6 0 90 0 0 0 45\n";
 
@@ -26,11 +27,13 @@ fn small_file() {
 
 #[test]
 fn intrinsic_order() {
-    // Z then X: Rz(90) * Rx(90).
-    let q = euler_to_quat(&[(2, 90.0), (0, 90.0)]);
+    // Channels "Zrotation Xrotation" with 90 90: Rz(90) * Rx(90), in the order listed.
+    let s = "HIERARCHY\nROOT a\n{\nOFFSET 0 0 0\nCHANNELS 2 Zrotation Xrotation\n\
+             End Site\n{\nOFFSET 0 1 0\n}\n}\nMOTION\nFrames: 1\nFrame Time: 0.1\n90 90\n";
+    let b = parse(s.as_bytes()).unwrap();
     let e = DQuat::from_rotation_z(core::f64::consts::FRAC_PI_2)
         * DQuat::from_rotation_x(core::f64::consts::FRAC_PI_2);
-    assert!(close(&q, &[e.x, e.y, e.z, e.w]));
+    assert!(close(&b.local_quat[0..4], &[e.x, e.y, e.z, e.w]));
 }
 
 #[test]
