@@ -155,3 +155,16 @@ def frames_inputs(
         vv = np.broadcast_to(vv, full + (3,))
     vv = np.ascontiguousarray(vv, dtype=dtype)
     return qq, vv, k, full, prefix
+
+
+def valid_rows(q: np.ndarray) -> np.ndarray:
+    """Which quaternion rows of ``q`` (..., 4) the core accepts: finite with a non-zero norm
+    (the rows ``on_invalid="nan"`` turns into NaN and ``invalid="skip"`` leaves out).
+
+    >>> valid_rows(np.array([[0, 0, 0, 1.0], [0, 0, 0, 0], [np.nan, 0, 0, 1]])).tolist()
+    [True, False, False]
+    """
+    finite: np.ndarray = np.isfinite(q).all(axis=-1)
+    nonzero: np.ndarray = (q != 0).any(axis=-1)
+    res: np.ndarray = finite & nonzero
+    return res

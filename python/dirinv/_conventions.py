@@ -48,6 +48,23 @@ def parse_flag(value: Any, name: str = "scalar_first") -> bool:
 
 
 
+#: The values of ``on_invalid`` (batch functions) and ``invalid`` (searches, features).
+ON_INVALID = ("raise", "nan")
+INVALID = ("raise", "skip")
+
+
+def parse_choice(value: Any, name: str, allowed: Tuple[str, ...]) -> str:
+    """``value`` if it is one of ``allowed``; ``ValueError`` naming ``name`` and them otherwise.
+
+    >>> parse_choice("nan", "on_invalid", ON_INVALID)
+    'nan'
+    """
+    if isinstance(value, str) and value in allowed:
+        return value
+    choices = " or ".join(f'"{a}"' for a in allowed)
+    raise ValueError(f"`{name}` must be {choices}, got {value!r}.")
+
+
 def parse_axis(name: str, what: str = "direction") -> Vector3:
     """A signed root-axis name ("x", "-z", "+y") as a unit vector."""
     key = name.strip().lower()

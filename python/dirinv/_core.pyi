@@ -11,8 +11,14 @@ per quaternion (the quaternions are constant over the trailing broadcast axes).
 
 Errors: a bad row raises :class:`RowError` (a ``ValueError``) with
 ``args == (message, argument, flat_row, problem)``, ``problem`` being ``"zero norm"`` or
-``"not finite"``; bad lengths or directions raise ``ValueError``; buffers of another dtype
-raise ``TypeError``.
+``"not finite"`` -- unless ``on_invalid="nan"``, which writes NaN for that row (a bad
+quaternion: all of its frame's outputs; a non-finite vector: that vector) and goes on; bad
+lengths or directions raise ``ValueError``; buffers of another dtype raise ``TypeError``.
+
+Interrupts: the batch kernels run in chunks of about 16 M values and check for signals
+between chunks; ``search_clips`` is watched every 10 ms. A Ctrl-C raises
+``KeyboardInterrupt``; ``out`` then holds the rows before the interrupted chunk (written)
+and unspecified values after.
 """
 
 from typing import Any, Dict, List, Optional, Tuple, TypeVar, Union, final
@@ -66,6 +72,7 @@ def yaw_angle(
     up: str,
     scalar_first: bool,
     out: npt.NDArray[_Float],
+    on_invalid: str = "raise",
 ) -> None:
     """theta in (-pi, pi] of each quaternion row (4 values) into ``out`` (1 value per row)."""
 
@@ -75,6 +82,7 @@ def yaw_quat(
     up: str,
     scalar_first: bool,
     out: npt.NDArray[_Float],
+    on_invalid: str = "raise",
 ) -> None:
     """g_y (w >= 0) of each quaternion row into ``out`` (4 values per row, input layout)."""
 
@@ -84,6 +92,7 @@ def canonicalize(
     up: str,
     scalar_first: bool,
     out: npt.NDArray[_Float],
+    on_invalid: str = "raise",
 ) -> None:
     """g_0 = g_y * g of each quaternion row into ``out`` (4 values per row, input layout)."""
 
@@ -93,11 +102,16 @@ def clearance(
     up: str,
     scalar_first: bool,
     out: npt.NDArray[_Float],
+    on_invalid: str = "raise",
 ) -> None:
     """arccos(|g(r) . up|) in [0, pi/2] of each quaternion row into ``out`` (1 per row)."""
 
 def multiply(
-    a: npt.NDArray[_Float], b: npt.NDArray[_Float], scalar_first: bool, out: npt.NDArray[_Float]
+    a: npt.NDArray[_Float],
+    b: npt.NDArray[_Float],
+    scalar_first: bool,
+    out: npt.NDArray[_Float],
+    on_invalid: str = "raise",
 ) -> None:
     """Row-wise Hamilton product a * b of normalised rows; ``a``, ``b``, ``out`` of one length."""
 
@@ -107,6 +121,7 @@ def rotate(
     k: int,
     scalar_first: bool,
     out: npt.NDArray[_Float],
+    on_invalid: str = "raise",
 ) -> None:
     """Rotates the ``k`` vectors of each frame by its (normalised) quaternion."""
 
@@ -118,6 +133,7 @@ def to_invariant(
     up: str,
     scalar_first: bool,
     out: npt.NDArray[_Float],
+    on_invalid: str = "raise",
 ) -> None:
     """Rotates the ``k`` vectors of each frame by g_y of its quaternion, in one pass."""
 
@@ -130,6 +146,7 @@ def canonicalize_with_vectors(
     scalar_first: bool,
     out_quat: npt.NDArray[_Float],
     out_vectors: npt.NDArray[_Float],
+    on_invalid: str = "raise",
 ) -> None:
     """canonicalize into ``out_quat`` and to_invariant of ``k`` vectors per frame into
     ``out_vectors``, reading every input once."""

@@ -105,6 +105,7 @@ def resolve_direction(
     up: Optional[str] = None,
     scalar_first: bool = False,
     what: str = "direction",
+    invalid: str = "raise",
 ) -> Vector3:
     """The root-frame direction ``r`` that ``direction`` names for ``clip``, as a unit 3-tuple.
 
@@ -118,6 +119,9 @@ def resolve_direction(
     up, scalar_first : conventions of ``clip`` when it is an array (a Motion brings its own).
     what : str
         The argument's name in error messages.
+    invalid : {"raise", "skip"}
+        What a search does with unusable frames of ``clip`` (see
+        :func:`dirinv.motion_direction`).
 
     Returns
     -------
@@ -155,5 +159,7 @@ def resolve_direction(
             "pass its quaternions or a Motion, or give a root axis name / 3-vector."
         )
     source = clip if isinstance(clip, Motion) else np.asarray(clip).reshape(-1, 4)
-    res = motion_direction(source, method=str(spec), up=up, scalar_first=scalar_first)
+    res = motion_direction(
+        source, method=str(spec), up=up, scalar_first=scalar_first, invalid=invalid
+    )
     return parse_direction(res.direction, what)

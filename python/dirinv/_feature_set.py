@@ -118,6 +118,9 @@ class Features:
         The first frame's root position.
     name, source, version : str
         Clip name, source file, dirinv version that wrote the features.
+    skipped_frames : int
+        Frames of the motion dropped as unusable (``features(..., invalid="skip")``); saved
+        in the .npz (files without it load as 0).
     """
 
     kind: str
@@ -137,8 +140,10 @@ class Features:
     name: str = ""
     source: str = ""
     version: str = dataclasses.field(default_factory=_version)
+    skipped_frames: int = 0
 
     def __post_init__(self) -> None:
+        self.skipped_frames = int(self.skipped_frames)
         self.kind = parse_kind(self.kind)
         self.rotation = parse_rotation(self.rotation)
         self.up = parse_up(self.up)
@@ -273,7 +278,7 @@ class Features:
         The feature arrays keep their names; ``"features"`` lists them. Metadata: format,
         kind, rotation, direction (NaN for GF), clearance, up, frame_time, joint_names,
         parents, offsets, facing, lateral, start_yaw, start_root_pos, conventions, name,
-        source, version.
+        source, version, skipped_frames.
         """
         out: Dict[str, Any] = {
             "format": np.array(_FORMAT),
@@ -299,6 +304,7 @@ class Features:
             "name": np.array(self.name),
             "source": np.array(self.source),
             "version": np.array(self.version),
+            "skipped_frames": np.array(self.skipped_frames, dtype=np.int64),
         }
         for k, v in self.arrays.items():
             if k in out:
@@ -338,6 +344,7 @@ class Features:
                 name=str(z["name"]),
                 source=str(z["source"]),
                 version=str(z["version"]),
+                skipped_frames=int(z["skipped_frames"]) if "skipped_frames" in z else 0,
             )
 
     def __repr__(self) -> str:

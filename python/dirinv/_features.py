@@ -10,13 +10,16 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
-from typing import Any, Dict, Optional
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 from numpy.typing import NDArray
 
+from ._batch import valid_rows
 from ._conventions import (
+    INVALID,
     Vector3,
+    parse_choice,
     parse_direction,
     parse_up,
     result_dtype,
@@ -71,6 +74,23 @@ def _feature_direction(kind: str, direction: Any, motion: Motion) -> Optional[Ve
     )
 
 
+def _usable(motion: Motion, invalid: str) -> Tuple[Motion, int]:
+    """``motion`` without its unusable frames (``invalid="skip"``) and how many were dropped;
+    ``motion`` itself with "raise" (the kernels then name the first bad row)."""
+    if invalid == "raise" or motion.num_frames == 0:
+        return motion, 0
+    lq = np.asarray(motion.local_quat)
+    ok = valid_rows(lq).all(axis=-1) & np.isfinite(np.asarray(motion.root_pos)).all(axis=-1)
+    if ok.all():
+        return motion, 0
+    if not ok.any():
+        raise ValueError("every frame of `motion` is unusable (zero-norm or non-finite rows).")
+    kept = dataclasses.replace(
+        motion, root_pos=np.asarray(motion.root_pos)[ok], local_quat=lq[ok]
+    )
+    return kept, int((~ok).sum())
+
+
 def _check_motion(motion: Any) -> None:
     if not isinstance(motion, Motion):
         hint = ""
@@ -88,6 +108,7 @@ def features(
     *,
     rotation: str = "quat",
     dtype: Any = None,
+    invalid: str = "raise",
 ) -> Features:
     """Training features of a clip: global (GF), facing-invariant (DIF) or motion-direction
     invariant (DIM).
@@ -115,6 +136,13 @@ def features(
     dtype : {None, float32, float64}, keyword-only
         Output dtype; None keeps the motion's (float32 only if ``root_pos`` and ``local_quat``
         both are). The computation runs in float64 either way.
+    invalid : {"raise", "skip"}, keyword-only
+        Frames with a non-finite root position or a zero-norm or non-finite joint
+        quaternion raise ``ValueError`` ("raise"), or are dropped before the features are
+        computed ("skip": the remaining frames are treated as consecutive, so velocities
+        span the gap; ``Features.skipped_frames`` counts them). A clip with no usable frame
+        raises either way. (A Motion checks its rows when it is built, so bad frames come
+        from arrays changed after that, e.g. in place.)
 
     Returns
     -------
@@ -198,6 +226,7 @@ def features(
     rotation = parse_rotation(rotation)
     root_pos_in = np.asarray(motion.root_pos)
     out_dtype = _parse_dtype(dtype, root_pos_in, np.asarray(motion.local_quat))
+    motion, skipped = _usable(motion, parse_choice(invalid, "invalid", INVALID))
     T = motion.num_frames
     if T == 0:
         raise ValueError("`motion` has no frames.")
@@ -257,4 +286,5 @@ def features(
         start_root_pos=root_pos[0].copy(),
         name=str(motion.name),
         source=str(motion.source),
+        skipped_frames=skipped,
     )

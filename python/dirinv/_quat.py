@@ -14,13 +14,18 @@ from numpy.typing import NDArray
 
 from . import _core
 from ._batch import Rows, apart, check_out, frames_inputs, padded
-from ._conventions import float_array, parse_flag, result_dtype, up_index
+from ._conventions import ON_INVALID, float_array, parse_choice, parse_flag, result_dtype, up_index
 
 __all__ = ["multiply", "rotate", "up_in_root"]
 
 
 def multiply(
-    a: Any, b: Any, *, scalar_first: bool = False, out: Optional[np.ndarray] = None
+    a: Any,
+    b: Any,
+    *,
+    scalar_first: bool = False,
+    out: Optional[np.ndarray] = None,
+    on_invalid: str = "raise",
 ) -> np.ndarray:
     """Quaternion product ``a * b`` (apply ``b``, then ``a``) of the normalised inputs.
 
@@ -31,6 +36,11 @@ def multiply(
     scalar_first : bool
         Layout of both inputs and of the result.
     out : ndarray, shape (broadcast batch..., 4), optional
+        After a ``KeyboardInterrupt`` (Ctrl-C), the rows before the interrupt are written
+        and the rest are unspecified.
+    on_invalid : {"raise", "nan"}
+        A zero-norm or non-finite row of ``a`` or ``b`` raises ``ValueError`` naming it
+        ("raise"), or gives a NaN output row ("nan").
 
     Returns
     -------
@@ -51,16 +61,23 @@ def multiply(
         batch = np.broadcast_shapes(qa.shape[:-1], qb.shape[:-1])
     except ValueError:
         raise ValueError(f"Shapes of `a` {qa.shape} and `b` {qb.shape} do not broadcast.") from None
+    policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
     res = check_out(out, batch + (4,), dtype)
     aa = apart(np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype), res)
     bb = apart(np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype), res)
     with Rows(a=(batch, qa.shape[:-1]), b=(batch, qb.shape[:-1])):
-        _core.multiply(aa.reshape(-1), bb.reshape(-1), parse_flag(scalar_first), res.reshape(-1))
+        sf = parse_flag(scalar_first)
+        _core.multiply(aa.reshape(-1), bb.reshape(-1), sf, res.reshape(-1), policy)
     return res
 
 
 def rotate(
-    quat: Any, vectors: Any, *, scalar_first: bool = False, out: Optional[np.ndarray] = None
+    quat: Any,
+    vectors: Any,
+    *,
+    scalar_first: bool = False,
+    out: Optional[np.ndarray] = None,
+    on_invalid: str = "raise",
 ) -> np.ndarray:
     """Rotate vectors by quaternions (normalised), with NumPy broadcasting of the batches.
 
@@ -72,6 +89,11 @@ def rotate(
         vectors of frame t by ``quat[t]`` without copying the quaternions.
     scalar_first : bool
     out : ndarray, shape (broadcast batch..., 3), optional
+        After a ``KeyboardInterrupt``, the rows before the interrupt are written and the
+        rest are unspecified.
+    on_invalid : {"raise", "nan"}
+        "nan": a bad quaternion row makes its vectors NaN, a non-finite vector only that
+        vector; "raise": ``ValueError`` naming the first bad row.
 
     Returns
     -------
@@ -86,17 +108,19 @@ def rotate(
     """
     q = float_array(quat, "quat", 4)
     v = float_array(vectors, "vectors", 3)
+    policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
     dtype = result_dtype(q, v)
     qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
     res = check_out(out, full + (3,), dtype)
     qq, vv = apart(qq, res), apart(vv, res)
     with Rows(quat=(padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
-        _core.rotate(qq.reshape(-1), vv.reshape(-1), k, parse_flag(scalar_first), res.reshape(-1))
+        sf = parse_flag(scalar_first)
+        _core.rotate(qq.reshape(-1), vv.reshape(-1), k, sf, res.reshape(-1), policy)
     return res
 
 
 def up_in_root(
-    quat: Any, *, up: str = "y", scalar_first: bool = False
+    quat: Any, *, up: str = "y", scalar_first: bool = False, on_invalid: str = "raise"
 ) -> np.ndarray:
     """``p_t = g_t^-1(up)``: the world vertical seen from the root, one unit 3-vector a frame.
 
@@ -109,6 +133,8 @@ def up_in_root(
         Root orientations (need not be unit).
     up : {"y", "z"}
     scalar_first : bool
+    on_invalid : {"raise", "nan"}
+        Bad rows raise ``ValueError`` ("raise") or give NaN vectors ("nan").
 
     Returns
     -------
@@ -129,7 +155,7 @@ def up_in_root(
     xyz = [1, 2, 3] if parse_flag(scalar_first) else [0, 1, 2]
     conj = q.copy()
     conj[..., xyz] *= -1
-    return rotate(conj, vector, scalar_first=scalar_first)
+    return rotate(conj, vector, scalar_first=scalar_first, on_invalid=on_invalid)
 
 
 # Helpers of the feature modules (pure NumPy, float64, (x, y, z, w)); not exported.

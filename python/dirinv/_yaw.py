@@ -8,6 +8,11 @@ Every function takes the conventions as keyword arguments:
   that contradicts a Motion's raises ``ValueError``.
 - ``scalar_first=False``: quaternions are (x, y, z, w) like scipy and glam; ``True``:
   (w, x, y, z) like DeepMimic. Outputs keep the layout of the input.
+- ``on_invalid="raise"`` (the default): a zero-norm or non-finite quaternion row, or a
+  non-finite vector, raises ``ValueError`` naming the first one; ``"nan"``: its output row
+  is NaN and the call goes on (a bad quaternion makes all of its frame's outputs NaN, a bad
+  vector only that vector). A direction search (``direction="auto"``...) then skips the
+  bad frames.
 - ``direction``: anything :func:`dirinv._direction.resolve_direction` accepts (one table for
   every function): a root axis name, a root-frame 3-vector, a MotionDirection, "auto",
   "exact" or "grid" (a search over the quaternions given), "facing"/"lateral" for a Motion.
@@ -32,7 +37,7 @@ from ._batch import (
     raise_row_error,
     scalar_or_array,
 )
-from ._conventions import result_dtype
+from ._conventions import ON_INVALID, parse_choice, result_dtype
 from ._direction import resolve_direction
 from .motion import quat_source
 
@@ -46,16 +51,26 @@ __all__ = [
 ]
 
 
-def _rows_call(fn: Any, quat: Any, direction: Any, up: Any, scalar_first: Any, width: int,
-               out: Any) -> Any:
+def _setup(quat: Any, direction: Any, up: Any, scalar_first: Any,
+           on_invalid: Any) -> Tuple[np.ndarray, Any, str, bool, Any, str]:
+    """The quaternions, the resolved direction, the conventions and the policy of a call."""
+    policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
     q, up, sf, motion = quat_source(quat, up, scalar_first)
-    d = resolve_direction(direction, motion if motion is not None else q, up=up, scalar_first=sf)
+    clip = motion if motion is not None else q
+    invalid = "skip" if policy == "nan" else "raise"
+    d = resolve_direction(direction, clip, up=up, scalar_first=sf, invalid=invalid)
+    return q, d, up, sf, motion, policy
+
+
+def _rows_call(fn: Any, quat: Any, direction: Any, up: Any, scalar_first: Any, width: int,
+               out: Any, on_invalid: Any) -> Any:
+    q, d, up, sf, _, policy = _setup(quat, direction, up, scalar_first, on_invalid)
     batch = q.shape[:-1]
     shape = batch + ((width,) if width else ())
     res = check_out(out, shape, q.dtype)
     qc = apart(np.ascontiguousarray(q), res)
     try:
-        fn(qc.reshape(-1), d, up, sf, res.reshape(-1))
+        fn(qc.reshape(-1), d, up, sf, res.reshape(-1), policy)
     except _core.RowError as e:
         raise_row_error(e, {"quat": (batch, batch)})
     return scalar_or_array(res, out)
@@ -68,6 +83,7 @@ def yaw_angle(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[np.ndarray] = None,
+    on_invalid: str = "raise",
 ) -> Any:
     """Yaw angle theta of each root orientation: the rotation about +up that removes it.
 
@@ -90,7 +106,12 @@ def yaw_angle(
     scalar_first : bool
         Quaternion layout: (w, x, y, z) if True, (x, y, z, w) if False.
     out : ndarray, shape (...), optional
-        Preallocated C-contiguous result of the input's dtype.
+        Preallocated C-contiguous result of the input's dtype. If the call is interrupted
+        (Ctrl-C: ``KeyboardInterrupt``), the rows before the interrupt are written and the
+        rest are unspecified (this holds for every ``out`` of this module).
+    on_invalid : {"raise", "nan"}
+        Bad rows (NaN, infinity, zero norm) raise ``ValueError`` ("raise"), or give NaN
+        output rows ("nan").
 
     Returns
     -------
@@ -110,7 +131,8 @@ def yaw_angle(
     >>> round(float(dirinv.yaw_angle(q)), 6)
     -0.5
     """
-    return _rows_call(_core.yaw_angle, quat, direction, up, scalar_first, 0, out)
+    return _rows_call(_core.yaw_angle, quat, direction, up, scalar_first, 0, out,
+                      on_invalid)
 
 
 def yaw_quat(
@@ -120,6 +142,7 @@ def yaw_quat(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[np.ndarray] = None,
+    on_invalid: str = "raise",
 ) -> np.ndarray:
     """The yaw-removing rotation g_y of each root orientation, as a quaternion.
 
@@ -130,7 +153,7 @@ def yaw_quat(
     Parameters
     ----------
     quat : array_like, shape (..., 4), or Motion
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : ndarray, shape (..., 4), optional
 
     Returns
@@ -145,7 +168,8 @@ def yaw_quat(
     >>> np.round(dirinv.yaw_quat(q), 6).tolist()   # -0.5 rad about +Y
     [0.0, -0.247404, 0.0, 0.968912]
     """
-    res: np.ndarray = _rows_call(_core.yaw_quat, quat, direction, up, scalar_first, 4, out)
+    res: np.ndarray = _rows_call(_core.yaw_quat, quat, direction, up, scalar_first, 4, out,
+                      on_invalid)
     return res
 
 
@@ -156,6 +180,7 @@ def canonicalize(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[np.ndarray] = None,
+    on_invalid: str = "raise",
 ) -> np.ndarray:
     """The direction-invariant root orientation ``g_0 = g_y * g`` of each frame.
 
@@ -166,7 +191,7 @@ def canonicalize(
     Parameters
     ----------
     quat : array_like, shape (..., 4), or Motion
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : ndarray, shape (..., 4), optional
 
     Returns
@@ -181,7 +206,8 @@ def canonicalize(
     >>> np.round(dirinv.canonicalize(q), 12).tolist()
     [0.0, 0.0, 0.0, 1.0]
     """
-    res: np.ndarray = _rows_call(_core.canonicalize, quat, direction, up, scalar_first, 4, out)
+    res: np.ndarray = _rows_call(_core.canonicalize, quat, direction, up, scalar_first, 4, out,
+                      on_invalid)
     return res
 
 
@@ -192,6 +218,7 @@ def clearance(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[np.ndarray] = None,
+    on_invalid: str = "raise",
 ) -> Any:
     """Angle between ``g(r)`` and the vertical line: ``arccos(|g(r) . up|)`` in [0, pi/2].
 
@@ -202,7 +229,7 @@ def clearance(
     Parameters
     ----------
     quat : array_like, shape (..., 4), or Motion
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : ndarray, shape (...), optional
 
     Returns
@@ -218,7 +245,8 @@ def clearance(
     >>> [round(float(a), 6) for a in c]   # X is (up to rounding) vertical, Z horizontal
     [0.0, 1.570796]
     """
-    return _rows_call(_core.clearance, quat, direction, up, scalar_first, 0, out)
+    return _rows_call(_core.clearance, quat, direction, up, scalar_first, 0, out,
+                      on_invalid)
 
 
 def to_invariant(
@@ -229,6 +257,7 @@ def to_invariant(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[np.ndarray] = None,
+    on_invalid: str = "raise",
 ) -> np.ndarray:
     """Vectors rotated by the yaw-removing rotation ``g_y`` of ``quat``, in one fused pass.
 
@@ -242,7 +271,7 @@ def to_invariant(
     quat : array_like, shape (..., 4), or Motion
     vectors : array_like, shape (..., 3)
         Batch shapes broadcast with ``quat``'s.
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : ndarray, shape (broadcast batch..., 3), optional
 
     Returns
@@ -258,15 +287,14 @@ def to_invariant(
     >>> np.round(dirinv.to_invariant(q, ahead), 12).tolist()
     [1.0, 0.0, 0.0]
     """
-    q, up, sf, motion = quat_source(quat, up, scalar_first)
+    q, d, up, sf, _, policy = _setup(quat, direction, up, scalar_first, on_invalid)
     v = floats(vectors, "vectors", 3)
-    d = resolve_direction(direction, motion if motion is not None else q, up=up, scalar_first=sf)
     dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
     qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
     res = check_out(out, full + (3,), dtype)
     qq, vv = apart(qq, res), apart(vv, res)
     try:
-        _core.to_invariant(qq.reshape(-1), vv.reshape(-1), k, d, up, sf, res.reshape(-1))
+        _core.to_invariant(qq.reshape(-1), vv.reshape(-1), k, d, up, sf, res.reshape(-1), policy)
     except _core.RowError as e:
         raise_row_error(
             e, {"quat": (padded(prefix, full), q.shape[:-1]), "vectors": (full, v.shape[:-1])}
@@ -282,6 +310,7 @@ def canonicalize_with_vectors(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[Tuple[np.ndarray, np.ndarray]] = None,
+    on_invalid: str = "raise",
 ) -> Tuple[np.ndarray, np.ndarray]:
     """:func:`canonicalize` and :func:`to_invariant` of per-frame vectors in one pass.
 
@@ -294,7 +323,7 @@ def canonicalize_with_vectors(
     quat : array_like, shape (T..., 4), or Motion
     vectors : array_like, shape (T..., J, 3)
         One group of J vectors per quaternion (the batch of ``quat`` plus one axis).
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : (ndarray, ndarray), optional
         Preallocated ``(quat_out (T..., 4), vectors_out (T..., J, 3))``.
 
@@ -311,9 +340,8 @@ def canonicalize_with_vectors(
     >>> np.round(g0, 12).tolist(), np.round(v0, 12).tolist()
     ([[0.0, 0.0, 0.0, 1.0]], [[[1.0, 0.0, 0.0]]])
     """
-    q, up, sf, motion = quat_source(quat, up, scalar_first)
+    q, d, up, sf, _, policy = _setup(quat, direction, up, scalar_first, on_invalid)
     v = floats(vectors, "vectors", 3)
-    d = resolve_direction(direction, motion if motion is not None else q, up=up, scalar_first=sf)
     batch = q.shape[:-1]
     if v.ndim < 2 or v.shape[:-2] != batch:
         raise ValueError(
@@ -336,7 +364,8 @@ def canonicalize_with_vectors(
     vc = apart(np.ascontiguousarray(v, dtype=dtype), oq, ov)
     try:
         _core.canonicalize_with_vectors(
-            qc.reshape(-1), vc.reshape(-1), k, d, up, sf, oq.reshape(-1), ov.reshape(-1)
+            qc.reshape(-1), vc.reshape(-1), k, d, up, sf, oq.reshape(-1), ov.reshape(-1),
+            policy,
         )
     except _core.RowError as e:
         raise_row_error(e, {"quat": (batch, batch), "vectors": (v.shape[:-1], v.shape[:-1])})

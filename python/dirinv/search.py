@@ -32,7 +32,16 @@ from typing import Any, Dict, List, Optional, Tuple
 import numpy as np
 
 from . import _core
-from ._conventions import Vector3, float_array, parse_direction, parse_flag, parse_up
+from ._batch import valid_rows
+from ._conventions import (
+    INVALID,
+    Vector3,
+    float_array,
+    parse_choice,
+    parse_direction,
+    parse_flag,
+    parse_up,
+)
 from .motion import Motion, motion_conventions
 
 __all__ = [
@@ -78,6 +87,10 @@ class MotionDirection:
         Index of ``direction`` in ``fibonacci_sphere(samples)`` (grid search).
     max_dot : float
         ``max_t |direction . p_t| = cos(clearance)``, the score the searches minimise.
+    skipped_frames : int
+        Frames left out of the search as unusable (zero-norm or non-finite quaternions),
+        with ``invalid="skip"``; 0 otherwise. ``frames`` and ``worst_frame`` count all of
+        the clip's frames.
     """
 
     direction: np.ndarray
@@ -90,6 +103,7 @@ class MotionDirection:
     samples: Optional[int] = None
     lattice_index: Optional[int] = None
     max_dot: float = float("nan")
+    skipped_frames: int = 0
 
     @property
     def clearance_deg(self) -> float:
@@ -251,10 +265,13 @@ class Clip:
     facing: Vector3
     lateral: Vector3
     name: str = ""
+    #: With ``invalid="skip"`` and some frames left out: the original index of each row kept.
+    kept: Optional[np.ndarray] = None
+    skipped: int = 0
 
     @property
     def frames(self) -> int:
-        return int(self.flat.size // 4)
+        return int(self.flat.size // 4) + self.skipped
 
 
 def clip_of(
@@ -264,12 +281,14 @@ def clip_of(
     scalar_first: bool = False,
     facing: Any = None,
     lateral: Any = None,
+    invalid: str = "raise",
 ) -> Clip:
     """One clip (a Motion, or (T, 4) quaternions) with its conventions checked.
 
     ``where`` names the clip in error messages (``"[3]"`` for the fourth of a list). A
     Motion brings its own ``up``, layout and rig axes (``facing``/``lateral`` override the
     axes); arrays take ``up`` (None is "y"), ``scalar_first`` and the axes "x" and "z".
+    ``invalid="skip"`` leaves unusable rows out (``kept``, ``skipped`` say which).
     """
     if isinstance(x, Motion):
         arr = float_array(x.root_quat, f"quat{where}", 4)
@@ -290,20 +309,35 @@ def clip_of(
         )
     if arr.size == 0:
         raise ValueError(f"`quat{where}` is empty: a clip needs at least one frame.")
-    return Clip(np.ascontiguousarray(arr).reshape(-1), u, sf, f, lat, name)
+    kept: Optional[np.ndarray] = None
+    skipped = 0
+    if invalid == "skip":
+        ok = valid_rows(arr)
+        if not ok.all():
+            if not ok.any():
+                raise ValueError(
+                    f"every row of `quat{where}` is unusable (zero norm or not finite): "
+                    "nothing is left to search."
+                )
+            kept = np.flatnonzero(ok)
+            skipped = len(ok) - kept.size
+            arr = arr[ok]
+    return Clip(np.ascontiguousarray(arr).reshape(-1), u, sf, f, lat, name, kept, skipped)
 
 
 def _clips(
-    quat: Any, up: Optional[str], scalar_first: Any, facing: Any, lateral: Any
+    quat: Any, up: Optional[str], scalar_first: Any, facing: Any, lateral: Any,
+    invalid: str = "raise",
 ) -> Tuple[bool, List[Clip]]:
     if up is not None:
         up = parse_up(up)  # checked once, even when every clip is a Motion
     scalar_first = parse_flag(scalar_first)
     if _is_clip_list(quat):
         return True, [
-            clip_of(q, f"[{i}]", up, scalar_first, facing, lateral) for i, q in enumerate(quat)
+            clip_of(q, f"[{i}]", up, scalar_first, facing, lateral, invalid)
+            for i, q in enumerate(quat)
         ]
-    return False, [clip_of(quat, "", up, scalar_first, facing, lateral)]
+    return False, [clip_of(quat, "", up, scalar_first, facing, lateral, invalid)]
 
 
 def _raise_clip_error(err: BaseException, where: str) -> None:
@@ -355,10 +389,11 @@ def _direction_of(
 ) -> MotionDirection:
     direction = np.array(res.direction, dtype=np.float64)
     direction.setflags(write=False)
+    worst = res.worst_frame if clip.kept is None else int(clip.kept[res.worst_frame])
     return MotionDirection(
         direction=direction,
         clearance=res.clearance,
-        worst_frame=res.worst_frame,
+        worst_frame=worst,
         method=method,
         rule=res.rule or res.method,
         frames=clip.frames,
@@ -366,6 +401,7 @@ def _direction_of(
         samples=samples if res.method == "grid" else None,
         lattice_index=res.grid_index,
         max_dot=res.max_dot,
+        skipped_frames=clip.skipped,
     )
 
 
@@ -399,6 +435,7 @@ def motion_direction(
     scalar_first: bool = False,
     facing: Any = None,
     lateral: Any = None,
+    invalid: str = "raise",
 ) -> Any:
     """The motion direction of a clip: a root-frame direction that stays far from vertical.
 
@@ -433,6 +470,10 @@ def motion_direction(
     facing, lateral : str or array_like, shape (3,), optional
         Root axes of the automatic policy, defaults "x" and "z" (a Motion's own axes). They
         also fix the sign of the exact answer (it points along ``facing`` where it can).
+    invalid : {"raise", "skip"}
+        Frames with a zero-norm or non-finite quaternion raise ``ValueError`` ("raise"), or
+        are left out of the search ("skip"; ``skipped_frames`` counts them, ``worst_frame``
+        still indexes the whole clip). A clip with no usable frame raises either way.
 
     Returns
     -------
@@ -469,7 +510,7 @@ def motion_direction(
     'lateral'
     """
     return _motion_direction(
-        quat, method, samples, min_clearance, up, scalar_first, facing, lateral, "tree"
+        quat, method, samples, min_clearance, up, scalar_first, facing, lateral, "tree", invalid
     )
 
 
@@ -483,6 +524,7 @@ def _motion_direction(
     facing: Any,
     lateral: Any,
     accel: str,
+    invalid: str = "raise",
 ) -> Any:
     """:func:`motion_direction` with the grid search's accelerator chosen: "tree" or "scan"
     (the plain scan, identical answers; for tests and benches)."""
@@ -490,7 +532,8 @@ def _motion_direction(
         raise ValueError(f'`method` must be "exact", "grid" or "auto", got {method!r}.')
     samples = _count(samples, "samples", minimum=1)
     threshold = _threshold(min_clearance)
-    listed, clips = _clips(quat, up, scalar_first, facing, lateral)
+    invalid = parse_choice(invalid, "invalid", INVALID)
+    listed, clips = _clips(quat, up, scalar_first, facing, lateral, invalid)
     rows = _search(clips, listed, method, samples, threshold, accel)
     res = [
         _direction_of(r[0], method, c, samples if method == "grid" else None)

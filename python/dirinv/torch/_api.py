@@ -21,12 +21,15 @@ from .._batch import frames_plan
 from . import _core_path, _pure
 from ._tensors import (
     as_input,
+    bad_rows,
     check_out,
     check_rows,
     conventions,
     deliver,
     direction_of,
     dtypes,
+    nan_where,
+    policy,
     use_core,
 )
 
@@ -50,18 +53,25 @@ _ROWS = {
 }
 
 
-def _rows(name: str, quat: Any, direction: Any, up: Any, scalar_first: Any, out: Any) -> Tensor:
+def _rows(
+    name: str, quat: Any, direction: Any, up: Any, scalar_first: Any, out: Any, on_invalid: Any
+) -> Tensor:
     numpy_fn, kernel, width = _ROWS[name]
+    nan = policy(on_invalid) == "nan"
     if use_core(quat, direction, out):
-        kw = {"up": up, "scalar_first": scalar_first}
+        kw = {"up": up, "scalar_first": scalar_first, "on_invalid": on_invalid}
         return _core_path.call(numpy_fn, (quat, direction), kw, out)
     q = as_input(quat, "quat", 4)
     up, sf = conventions(up, scalar_first)
-    r, head = direction_of(direction, q, up, sf)
+    r, head = direction_of(direction, q, up, sf, nan)
     dtype, compute = dtypes(q)
     check_out(out, tuple(q.shape[:-1]) + ((width,) if width else ()), dtype, q.device)
-    check_rows(q, "quat", True)
-    return deliver(kernel(q.to(compute), r, head, up == "z", sf).to(dtype), out)
+    if not nan:
+        check_rows(q, "quat", True)
+    res = kernel(q.to(compute), r, head, up == "z", sf).to(dtype)
+    if nan:
+        res = nan_where(res, bad_rows(q, True), bool(width))
+    return deliver(res, out)
 
 
 def yaw_angle(
@@ -71,6 +81,7 @@ def yaw_angle(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[Tensor] = None,
+    on_invalid: str = "raise",
 ) -> Tensor:
     """Yaw angle theta of each root orientation, as :func:`dirinv.yaw_angle`, on tensors.
 
@@ -86,6 +97,9 @@ def yaw_angle(
         (w, x, y, z) if True, (x, y, z, w) if False.
     out : Tensor, shape (...), optional
         Written in place (contiguous, dtype and device of the result).
+    on_invalid : {"raise", "nan"}
+        Bad rows (NaN, infinity, zero norm) raise ``ValueError`` naming the first, or give
+        NaN output rows (a bad quaternion: all of its outputs; a bad vector: that vector).
 
     Returns
     -------
@@ -99,7 +113,7 @@ def yaw_angle(
     >>> dt.yaw_angle(q)
     tensor(-0.5000, dtype=torch.float64)
     """
-    return _rows("yaw_angle", quat, direction, up, scalar_first, out)
+    return _rows("yaw_angle", quat, direction, up, scalar_first, out, on_invalid)
 
 
 def yaw_quat(
@@ -109,13 +123,14 @@ def yaw_quat(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[Tensor] = None,
+    on_invalid: str = "raise",
 ) -> Tensor:
     """The yaw-removing rotation g_y of each root orientation, as :func:`dirinv.yaw_quat`.
 
     Parameters
     ----------
     quat : Tensor, shape (..., 4)
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : Tensor, shape (..., 4), optional
 
     Returns
@@ -130,7 +145,7 @@ def yaw_quat(
     >>> dt.yaw_quat(q).round(decimals=6).tolist()
     [0.0, -0.247404, 0.0, 0.968912]
     """
-    return _rows("yaw_quat", quat, direction, up, scalar_first, out)
+    return _rows("yaw_quat", quat, direction, up, scalar_first, out, on_invalid)
 
 
 def canonicalize(
@@ -140,13 +155,14 @@ def canonicalize(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[Tensor] = None,
+    on_invalid: str = "raise",
 ) -> Tensor:
     """The direction-invariant root orientation ``g_0 = g_y * g``, as :func:`dirinv.canonicalize`.
 
     Parameters
     ----------
     quat : Tensor, shape (..., 4)
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : Tensor, shape (..., 4), optional
 
     Returns
@@ -161,7 +177,7 @@ def canonicalize(
     >>> dt.canonicalize(q).round(decimals=12).tolist()   # a pure yaw: nothing is left
     [0.0, 0.0, 0.0, 1.0]
     """
-    return _rows("canonicalize", quat, direction, up, scalar_first, out)
+    return _rows("canonicalize", quat, direction, up, scalar_first, out, on_invalid)
 
 
 def clearance(
@@ -171,13 +187,14 @@ def clearance(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[Tensor] = None,
+    on_invalid: str = "raise",
 ) -> Tensor:
     """Angle between ``g(r)`` and the vertical line, as :func:`dirinv.clearance`.
 
     Parameters
     ----------
     quat : Tensor, shape (..., 4)
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : Tensor, shape (...), optional
 
     Returns
@@ -192,10 +209,17 @@ def clearance(
     >>> [round(float(dt.clearance(pitch, d)), 4) for d in ("x", "z")]
     [0.0, 1.5708]
     """
-    return _rows("clearance", quat, direction, up, scalar_first, out)
+    return _rows("clearance", quat, direction, up, scalar_first, out, on_invalid)
 
 
-def multiply(a: Any, b: Any, *, scalar_first: bool = False, out: Optional[Tensor] = None) -> Tensor:
+def multiply(
+    a: Any,
+    b: Any,
+    *,
+    scalar_first: bool = False,
+    out: Optional[Tensor] = None,
+    on_invalid: str = "raise",
+) -> Tensor:
     """Quaternion product ``a * b`` of the normalised inputs, as :func:`dirinv.multiply`.
 
     Parameters
@@ -204,6 +228,8 @@ def multiply(a: Any, b: Any, *, scalar_first: bool = False, out: Optional[Tensor
         Batch shapes broadcast.
     scalar_first : bool
     out : Tensor, shape (broadcast batch..., 4), optional
+    on_invalid : {"raise", "nan"}
+        As in :func:`yaw_angle`.
 
     Returns
     -------
@@ -217,8 +243,10 @@ def multiply(a: Any, b: Any, *, scalar_first: bool = False, out: Optional[Tensor
     >>> dt.multiply(z90, z90).round(decimals=6).tolist()   # 180 degrees about Z
     [0.0, 0.0, 1.0, 0.0]
     """
+    nan = policy(on_invalid) == "nan"
     if use_core(a, b, out):
-        return _core_path.call(_quat.multiply, (a, b), {"scalar_first": scalar_first}, out)
+        kw = {"scalar_first": scalar_first, "on_invalid": on_invalid}
+        return _core_path.call(_quat.multiply, (a, b), kw, out)
     qa, qb = _pair(a, "a", 4, b, "b", 4)
     sf = conventions(None, scalar_first)[1]
     try:
@@ -229,9 +257,13 @@ def multiply(a: Any, b: Any, *, scalar_first: bool = False, out: Optional[Tensor
         ) from None
     dtype, compute = dtypes(qa, qb)
     check_out(out, tuple(batch) + (4,), dtype, qa.device)
-    check_rows(qa, "a", True)
-    check_rows(qb, "b", True)
-    return deliver(_pure.multiply(qa.to(compute), qb.to(compute), sf).to(dtype), out)
+    if not nan:
+        check_rows(qa, "a", True)
+        check_rows(qb, "b", True)
+    res = _pure.multiply(qa.to(compute), qb.to(compute), sf).to(dtype)
+    if nan:
+        res = nan_where(res, bad_rows(qa, True) | bad_rows(qb, True))
+    return deliver(res, out)
 
 
 def _pair(x: Any, xn: str, xl: int, y: Any, yn: str, yl: int) -> Tuple[Tensor, Tensor]:
@@ -241,7 +273,12 @@ def _pair(x: Any, xn: str, xl: int, y: Any, yn: str, yl: int) -> Tuple[Tensor, T
 
 
 def rotate(
-    quat: Any, vectors: Any, *, scalar_first: bool = False, out: Optional[Tensor] = None
+    quat: Any,
+    vectors: Any,
+    *,
+    scalar_first: bool = False,
+    out: Optional[Tensor] = None,
+    on_invalid: str = "raise",
 ) -> Tensor:
     """Vectors rotated by (normalised) quaternions, as :func:`dirinv.rotate`.
 
@@ -252,6 +289,8 @@ def rotate(
         Batch shapes broadcast with ``quat``'s.
     scalar_first : bool
     out : Tensor, shape (broadcast batch..., 3), optional
+    on_invalid : {"raise", "nan"}
+        As in :func:`yaw_angle`.
 
     Returns
     -------
@@ -264,16 +303,22 @@ def rotate(
     >>> dt.rotate(z90, torch.tensor([1.0, 0.0, 0.0])).round(decimals=6).tolist()
     [0.0, 1.0, 0.0]
     """
+    nan = policy(on_invalid) == "nan"
     if use_core(quat, vectors, out):
-        return _core_path.call(_quat.rotate, (quat, vectors), {"scalar_first": scalar_first}, out)
+        kw = {"scalar_first": scalar_first, "on_invalid": on_invalid}
+        return _core_path.call(_quat.rotate, (quat, vectors), kw, out)
     q, v = _pair(quat, "quat", 4, vectors, "vectors", 3)
     sf = conventions(None, scalar_first)[1]
     full = frames_plan(tuple(q.shape[:-1]), tuple(v.shape[:-1]))[0]
     dtype, compute = dtypes(q, v)
     check_out(out, tuple(full) + (3,), dtype, q.device)
-    check_rows(q, "quat", True)
-    check_rows(v, "vectors", False)
-    return deliver(_pure.rotate(q.to(compute), v.to(compute), sf).to(dtype), out)
+    if not nan:
+        check_rows(q, "quat", True)
+        check_rows(v, "vectors", False)
+    res = _pure.rotate(q.to(compute), v.to(compute), sf).to(dtype)
+    if nan:
+        res = nan_where(res, bad_rows(q, True) | bad_rows(v, False))
+    return deliver(res, out)
 
 
 def to_invariant(
@@ -284,6 +329,7 @@ def to_invariant(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[Tensor] = None,
+    on_invalid: str = "raise",
 ) -> Tensor:
     """Vectors rotated by the yaw-removing rotation g_y of ``quat``, as
     :func:`dirinv.to_invariant`.
@@ -293,7 +339,7 @@ def to_invariant(
     quat : Tensor, shape (..., 4)
     vectors : Tensor or array_like, shape (..., 3)
         Batch shapes broadcast with ``quat``'s: (T, 1, 4) with (T, J, 3) is the usual use.
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : Tensor, shape (broadcast batch..., 3), optional
 
     Returns
@@ -309,19 +355,23 @@ def to_invariant(
     >>> dt.to_invariant(q, ahead).round(decimals=12).tolist()
     [1.0, 0.0, 0.0]
     """
+    nan = policy(on_invalid) == "nan"
     if use_core(quat, vectors, direction, out):
-        kw = {"up": up, "scalar_first": scalar_first}
+        kw = {"up": up, "scalar_first": scalar_first, "on_invalid": on_invalid}
         return _core_path.call(_yaw.to_invariant, (quat, vectors, direction), kw, out)
     q, v = _pair(quat, "quat", 4, vectors, "vectors", 3)
     up, sf = conventions(up, scalar_first)
-    r, head = direction_of(direction, q, up, sf)
+    r, head = direction_of(direction, q, up, sf, nan)
     full = frames_plan(tuple(q.shape[:-1]), tuple(v.shape[:-1]))[0]
     dtype, compute = dtypes(q, v)
     check_out(out, tuple(full) + (3,), dtype, q.device)
-    check_rows(q, "quat", True)
-    check_rows(v, "vectors", False)
-    res = _pure.to_invariant(q.to(compute), v.to(compute), r, head, up == "z", sf)
-    return deliver(res.to(dtype), out)
+    if not nan:
+        check_rows(q, "quat", True)
+        check_rows(v, "vectors", False)
+    res = _pure.to_invariant(q.to(compute), v.to(compute), r, head, up == "z", sf).to(dtype)
+    if nan:
+        res = nan_where(res, bad_rows(q, True) | bad_rows(v, False))
+    return deliver(res, out)
 
 
 def canonicalize_with_vectors(
@@ -332,6 +382,7 @@ def canonicalize_with_vectors(
     up: Optional[str] = None,
     scalar_first: bool = False,
     out: Optional[Tuple[Tensor, Tensor]] = None,
+    on_invalid: str = "raise",
 ) -> Tuple[Tensor, Tensor]:
     """:func:`canonicalize` and :func:`to_invariant` of per-frame vectors in one pass, as
     :func:`dirinv.canonicalize_with_vectors`.
@@ -341,7 +392,7 @@ def canonicalize_with_vectors(
     quat : Tensor, shape (T..., 4)
     vectors : Tensor, shape (T..., J, 3)
         One group of J vectors per quaternion.
-    direction, up, scalar_first : see :func:`yaw_angle`
+    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
     out : (Tensor, Tensor), optional
         ``(quat_out (T..., 4), vectors_out (T..., J, 3))``, written in place.
 
@@ -359,13 +410,14 @@ def canonicalize_with_vectors(
     >>> g0.round(decimals=12).tolist(), v0.round(decimals=12).tolist()
     ([[0.0, 0.0, 0.0, 1.0]], [[[1.0, 0.0, 0.0]]])
     """
+    nan = policy(on_invalid) == "nan"
     if use_core(quat, vectors, direction, out):
-        kw = {"up": up, "scalar_first": scalar_first}
+        kw = {"up": up, "scalar_first": scalar_first, "on_invalid": on_invalid}
         fn = _yaw.canonicalize_with_vectors
         return _core_path.call_pair(fn, (quat, vectors, direction), kw, out)
     q, v = _pair(quat, "quat", 4, vectors, "vectors", 3)
     up, sf = conventions(up, scalar_first)
-    r, head = direction_of(direction, q, up, sf)
+    r, head = direction_of(direction, q, up, sf, nan)
     batch = tuple(q.shape[:-1])
     if v.ndim < 2 or tuple(v.shape[:-2]) != batch:
         raise ValueError(
@@ -378,10 +430,15 @@ def canonicalize_with_vectors(
             raise TypeError("`out` must be a tuple (quat_out, vectors_out).")
         check_out(out[0], batch + (4,), dtype, q.device, "out[0]")
         check_out(out[1], tuple(v.shape), dtype, q.device, "out[1]")
-    check_rows(q, "quat", True)
-    check_rows(v, "vectors", False)
+    if not nan:
+        check_rows(q, "quat", True)
+        check_rows(v, "vectors", False)
     g0, v0 = _pure.canonicalize_with_vectors(q.to(compute), v.to(compute), r, head, up == "z", sf)
     g0, v0 = g0.to(dtype), v0.to(dtype)
+    if nan:
+        qbad = bad_rows(q, True)
+        g0 = nan_where(g0, qbad)
+        v0 = nan_where(v0, qbad[..., None] | bad_rows(v, False))
     if out is None:
         return g0, v0
     return deliver(g0, out[0]), deliver(v0, out[1])

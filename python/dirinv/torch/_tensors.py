@@ -24,7 +24,7 @@ import torch
 from torch import Tensor
 
 from .._batch import raise_row_error
-from .._conventions import float_array, parse_flag, parse_up
+from .._conventions import ON_INVALID, float_array, parse_choice, parse_flag, parse_up
 from .._direction import parse_direction_spec, resolve_direction
 
 __all__ = [
@@ -112,11 +112,12 @@ def _plain(direction: Any) -> Any:
 
 
 def direction_of(
-    direction: Any, quat: Optional[Tensor], up: str, scalar_first: bool
+    direction: Any, quat: Optional[Tensor], up: str, scalar_first: bool, skip: bool = False
 ) -> Tuple[List[float], List[float]]:
     """``(r, head)``: the unit root-frame direction that ``direction`` names (a search over a
-    CPU NumPy copy of ``quat`` for "auto", "exact", "grid") and its unit heading-plane
-    coordinates, ``(1, 0)`` for a vertical ``r`` (as the core's ``Direction::new``)."""
+    CPU NumPy copy of ``quat`` for "auto", "exact", "grid"; ``skip``: leaving its unusable
+    rows out) and its unit heading-plane coordinates, ``(1, 0)`` for a vertical ``r`` (as
+    the core's ``Direction::new``)."""
     spec = parse_direction_spec(_plain(direction))
     if isinstance(spec, tuple):
         r = spec
@@ -125,7 +126,10 @@ def direction_of(
         if quat is not None:
             cpu = quat.detach().to("cpu", torch.float64 if quat.dtype in _HALF else quat.dtype)
             clip = cpu.numpy()
-        r = resolve_direction(_plain(direction), clip, up=up, scalar_first=scalar_first)
+        invalid = "skip" if skip else "raise"
+        r = resolve_direction(
+            _plain(direction), clip, up=up, scalar_first=scalar_first, invalid=invalid
+        )
     inv = 1.0 / math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     rx, ry, rz = r[0] * inv, r[1] * inv, r[2] * inv
     hx, hy = (rx, ry) if up == "z" else (rx, -rz)
@@ -154,6 +158,28 @@ def check_out(
         raise ValueError(f"Expected `{name}` on device {device}, got {out.device}.")
     if not out.is_contiguous():
         raise ValueError(f"`{name}` must be a contiguous tensor.")
+
+
+def policy(on_invalid: Any) -> str:
+    """``on_invalid`` checked as the NumPy API checks it: "raise" or "nan"."""
+    return parse_choice(on_invalid, "on_invalid", ON_INVALID)
+
+
+def bad_rows(t: Tensor, quaternion: bool) -> Tensor:
+    """Boolean tensor of ``t``'s batch shape: rows that are not finite (or, for quaternions,
+    zero), the rows ``on_invalid="nan"`` turns into NaN."""
+    with torch.no_grad():
+        bad = ~torch.isfinite(t).all(-1)
+        if quaternion:
+            bad = bad | (t == 0).all(-1)
+    return bad
+
+
+def nan_where(res: Tensor, bad: Tensor, rows: bool = True) -> Tensor:
+    """``res`` with NaN wherever ``bad`` (broadcast over ``res``'s batch; ``rows``: ``res``
+    has a trailing row axis that ``bad`` lacks)."""
+    mask = bad[..., None] if rows else bad
+    return torch.where(mask, torch.full_like(res, math.nan), res)
 
 
 def check_rows(t: Tensor, name: str, quaternion: bool) -> None:

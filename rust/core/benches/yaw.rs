@@ -8,7 +8,7 @@
 use std::hint::black_box;
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
-use dirinv_core::{yaw, Conventions, Direction, Real, Up};
+use dirinv_core::{yaw, Conventions, Direction, OnInvalid, Real, Up};
 
 const JOINTS: usize = 24;
 
@@ -38,6 +38,7 @@ fn bench_dtype<T: Real>(c: &mut Criterion, name: &str) {
     let conv = Conventions {
         up: Up::Z,
         scalar_first: false,
+        on_invalid: OnInvalid::Raise,
     };
     let mut group = c.benchmark_group(format!("yaw_{name}"));
     group.sample_size(20);

@@ -26,6 +26,8 @@ pub enum Error {
     Shape(String),
     /// An input that cannot be processed (for example an empty clip).
     Invalid(String),
+    /// The call was stopped by [`crate::interrupt::request`] (Ctrl-C in the binding).
+    Interrupted,
 }
 
 impl fmt::Display for Error {
@@ -36,6 +38,7 @@ impl fmt::Display for Error {
                 RowProblem::NonFinite => write!(f, "{arg}[{row}] is not finite (NaN or infinity)"),
             },
             Error::BadDirection(m) | Error::Shape(m) | Error::Invalid(m) => f.write_str(m),
+            Error::Interrupted => f.write_str("interrupted"),
         }
     }
 }

@@ -9,6 +9,7 @@ pub mod bvh;
 pub mod deepmimic;
 pub mod error;
 pub mod humanml3d;
+pub mod interrupt;
 mod number;
 mod par;
 pub mod real;
@@ -18,4 +19,4 @@ pub mod yaw;
 
 pub use error::{Error, Result, RowProblem};
 pub use real::Real;
-pub use yaw::{Conventions, Direction, Up};
+pub use yaw::{Conventions, Direction, OnInvalid, Up};

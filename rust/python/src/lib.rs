@@ -14,6 +14,7 @@ use pyo3::prelude::*;
 mod bvh;
 mod deepmimic;
 mod humanml3d;
+mod interrupt;
 mod search;
 mod yaw;
 
@@ -45,6 +46,7 @@ impl From<CoreError> for PyErr {
                 };
                 RowError::new_err((msg, arg, row, kind))
             }
+            Error::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(msg),
             _ => PyValueError::new_err(msg),
         }
     }
@@ -99,6 +101,17 @@ pub(crate) fn parse_up(up: &str) -> PyResult<dirinv_core::Up> {
         "z" => Ok(dirinv_core::Up::Z),
         other => Err(PyValueError::new_err(format!(
             "`up` must be \"y\" or \"z\", got {other:?}"
+        ))),
+    }
+}
+
+/// Parses the invalid-row policy ("raise" or "nan"); the Python layer has validated it.
+pub(crate) fn parse_on_invalid(on_invalid: &str) -> PyResult<dirinv_core::OnInvalid> {
+    match on_invalid {
+        "raise" => Ok(dirinv_core::OnInvalid::Raise),
+        "nan" => Ok(dirinv_core::OnInvalid::Nan),
+        other => Err(PyValueError::new_err(format!(
+            "`on_invalid` must be \"raise\" or \"nan\", got {other:?}"
         ))),
     }
 }

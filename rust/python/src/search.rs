@@ -7,7 +7,7 @@
 //! exception object, which the Python layer raises with the clip's index in the message.
 
 use dirinv_core::search::{self as core_search, Clip, ClipResult, Found, GridAccel, Job, Method};
-use dirinv_core::Conventions;
+use dirinv_core::{Conventions, OnInvalid};
 use numpy::ndarray::Array2;
 use numpy::{IntoPyArray, PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyMemoryError, PyValueError};
@@ -15,7 +15,7 @@ use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedStr;
 use pyo3::types::PyList;
 
-use crate::{dtype_error, in_pool, parse_up, CoreError};
+use crate::{dtype_error, parse_up, CoreError};
 
 /// One scored direction of a search.
 #[pyclass(frozen, get_all, skip_from_py_object, module = "dirinv._core")]
@@ -133,6 +133,7 @@ fn search_clips<'py>(
     let conv = Conventions {
         up: parse_up(&up)?,
         scalar_first,
+        on_invalid: OnInvalid::Raise,
     };
     let accel = match accel.as_deref().unwrap_or("tree") {
         "tree" => GridAccel::Tree,
@@ -190,7 +191,8 @@ fn search_clips<'py>(
     }
     slices.sort_by_key(|(i, _)| *i);
     let slices: Vec<Clip<'_>> = slices.into_iter().map(|(_, c)| c).collect();
-    let answers = py.detach(|| in_pool(|| core_search::search_clips(&slices, &job)));
+    // On a helper thread, so a Ctrl-C stops the search (KeyboardInterrupt) within ~10 ms.
+    let answers = crate::interrupt::watched(py, || core_search::search_clips(&slices, &job))?;
     let mut out = Vec::with_capacity(answers.len());
     for r in answers {
         out.push(match r {

@@ -7,7 +7,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedStr;
 
-use crate::{dtype_error, in_pool, parse_up, CoreError};
+use crate::interrupt::{chunked, shift_rows};
+use crate::{dtype_error, in_pool, parse_on_invalid, parse_up, CoreError};
 
 /// Borrows `a` (a 1-D array of `T`) for reading. rust-numpy's `extract` panics when the
 /// array is already borrowed for writing (`out` aliasing an input, or a concurrent call
@@ -51,11 +52,23 @@ macro_rules! with_float {
     }};
 }
 
-fn conventions(up: &str, scalar_first: bool) -> PyResult<Conventions> {
+fn conventions(up: &str, scalar_first: bool, on_invalid: &str) -> PyResult<Conventions> {
     Ok(Conventions {
         up: parse_up(up)?,
         scalar_first,
+        on_invalid: parse_on_invalid(on_invalid)?,
     })
+}
+
+/// The number of frames if every buffer holds whole frames of its stride (`(len, stride)`
+/// pairs), else `None` (the core is then called once, on everything, to report the shape
+/// error).
+fn frames_of(bufs: &[(usize, usize)]) -> Option<usize> {
+    let (len0, stride0) = *bufs.first()?;
+    let frames = len0 / stride0.max(1);
+    bufs.iter()
+        .all(|&(len, stride)| stride.checked_mul(frames) == Some(len))
+        .then_some(frames)
 }
 
 fn direction(d: [f64; 3], conv: Conventions) -> PyResult<Direction> {
@@ -64,9 +77,9 @@ fn direction(d: [f64; 3], conv: Conventions) -> PyResult<Direction> {
 
 /// One binding per quaternion-rows-to-rows kernel (`yaw_angle`, `yaw_quat`, ...).
 macro_rules! rows_binding {
-    ($name:ident) => {
+    ($name:ident, $ostride:literal) => {
         #[pyfunction]
-        #[pyo3(signature = (quat, direction, up, scalar_first, out))]
+        #[pyo3(signature = (quat, direction, up, scalar_first, out, on_invalid="raise"))]
         fn $name(
             py: Python<'_>,
             quat: &Bound<'_, PyAny>,
@@ -74,48 +87,65 @@ macro_rules! rows_binding {
             up: PyBackedStr,
             scalar_first: bool,
             out: &Bound<'_, PyAny>,
+            on_invalid: &str,
         ) -> PyResult<()> {
-            let conv = conventions(&up, scalar_first)?;
+            let conv = conventions(&up, scalar_first, on_invalid)?;
             let dir = self::direction(direction, conv)?;
             with_float!(quat, "quat", T => {
                 let q: PyReadonlyArray1<T> = read(quat, "quat")?;
                 let mut o: PyReadwriteArray1<T> = write(out, "out")?;
                 let (qs, os) = (q.as_slice()?, o.as_slice_mut()?);
-                py.detach(|| in_pool(|| core_yaw::$name(qs, &dir, conv, os)))
-                    .map_err(CoreError)?;
-                Ok(())
+                let ostride: usize = $ostride;
+                match frames_of(&[(qs.len(), 4), (os.len(), ostride)]) {
+                    Some(n) => chunked(py, n, 4 + ostride, |a, b| {
+                        core_yaw::$name(&qs[4 * a..4 * b], &dir, conv, &mut os[ostride * a..ostride * b])
+                            .map_err(|e| shift_rows(e, a, 0))
+                    }),
+                    None => Ok(py.detach(|| in_pool(|| core_yaw::$name(qs, &dir, conv, os)))
+                        .map_err(CoreError)?),
+                }
             })
         }
     };
 }
 
-rows_binding!(yaw_angle);
-rows_binding!(yaw_quat);
-rows_binding!(canonicalize);
-rows_binding!(clearance);
+rows_binding!(yaw_angle, 1);
+rows_binding!(yaw_quat, 4);
+rows_binding!(canonicalize, 4);
+rows_binding!(clearance, 1);
 
 #[pyfunction]
-#[pyo3(signature = (a, b, scalar_first, out))]
+#[pyo3(signature = (a, b, scalar_first, out, on_invalid="raise"))]
 fn multiply(
     py: Python<'_>,
     a: &Bound<'_, PyAny>,
     b: &Bound<'_, PyAny>,
     scalar_first: bool,
     out: &Bound<'_, PyAny>,
+    on_invalid: &str,
 ) -> PyResult<()> {
+    let policy = parse_on_invalid(on_invalid)?;
     with_float!(a, "a", T => {
         let a: PyReadonlyArray1<T> = read(a, "a")?;
         let b: PyReadonlyArray1<T> = read(b, "b")?;
         let mut o: PyReadwriteArray1<T> = write(out, "out")?;
         let (as_, bs, os) = (a.as_slice()?, b.as_slice()?, o.as_slice_mut()?);
-        py.detach(|| in_pool(|| core_yaw::multiply(as_, bs, scalar_first, os)))
-            .map_err(CoreError)?;
-        Ok(())
+        match frames_of(&[(as_.len(), 4), (bs.len(), 4), (os.len(), 4)]) {
+            Some(n) => chunked(py, n, 12, |i, j| {
+                let (x, y) = (&as_[4 * i..4 * j], &bs[4 * i..4 * j]);
+                core_yaw::multiply(x, y, scalar_first, policy, &mut os[4 * i..4 * j])
+                    .map_err(|e| shift_rows(e, i, 0))
+            }),
+            None => Ok(py
+                .detach(|| in_pool(|| core_yaw::multiply(as_, bs, scalar_first, policy, os)))
+                .map_err(CoreError)?),
+        }
     })
 }
 
 #[pyfunction]
-#[pyo3(signature = (quat, vectors, k, scalar_first, out))]
+#[pyo3(signature = (quat, vectors, k, scalar_first, out, on_invalid="raise"))]
+#[allow(clippy::too_many_arguments)]
 fn rotate(
     py: Python<'_>,
     quat: &Bound<'_, PyAny>,
@@ -123,20 +153,30 @@ fn rotate(
     k: usize,
     scalar_first: bool,
     out: &Bound<'_, PyAny>,
+    on_invalid: &str,
 ) -> PyResult<()> {
+    let policy = parse_on_invalid(on_invalid)?;
     with_float!(quat, "quat", T => {
         let q: PyReadonlyArray1<T> = read(quat, "quat")?;
         let v: PyReadonlyArray1<T> = read(vectors, "vectors")?;
         let mut o: PyReadwriteArray1<T> = write(out, "out")?;
         let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
-        py.detach(|| in_pool(|| core_yaw::rotate(qs, vs, k, scalar_first, os)))
-            .map_err(CoreError)?;
-        Ok(())
+        let s = k.saturating_mul(3);
+        match frames_of(&[(qs.len(), 4), (vs.len(), s), (os.len(), s)]).filter(|_| k > 0) {
+            Some(n) => chunked(py, n, 4 + 2 * s, |a, b| {
+                let (qc, vc) = (&qs[4 * a..4 * b], &vs[s * a..s * b]);
+                core_yaw::rotate(qc, vc, k, scalar_first, policy, &mut os[s * a..s * b])
+                    .map_err(|e| shift_rows(e, a, k))
+            }),
+            None => Ok(py
+                .detach(|| in_pool(|| core_yaw::rotate(qs, vs, k, scalar_first, policy, os)))
+                .map_err(CoreError)?),
+        }
     })
 }
 
 #[pyfunction]
-#[pyo3(signature = (quat, vectors, k, direction, up, scalar_first, out))]
+#[pyo3(signature = (quat, vectors, k, direction, up, scalar_first, out, on_invalid="raise"))]
 #[allow(clippy::too_many_arguments)]
 fn to_invariant(
     py: Python<'_>,
@@ -147,22 +187,31 @@ fn to_invariant(
     up: PyBackedStr,
     scalar_first: bool,
     out: &Bound<'_, PyAny>,
+    on_invalid: &str,
 ) -> PyResult<()> {
-    let conv = conventions(&up, scalar_first)?;
+    let conv = conventions(&up, scalar_first, on_invalid)?;
     let dir = self::direction(direction, conv)?;
     with_float!(quat, "quat", T => {
         let q: PyReadonlyArray1<T> = read(quat, "quat")?;
         let v: PyReadonlyArray1<T> = read(vectors, "vectors")?;
         let mut o: PyReadwriteArray1<T> = write(out, "out")?;
         let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
-        py.detach(|| in_pool(|| core_yaw::to_invariant(qs, vs, k, &dir, conv, os)))
-            .map_err(CoreError)?;
-        Ok(())
+        let s = k.saturating_mul(3);
+        match frames_of(&[(qs.len(), 4), (vs.len(), s), (os.len(), s)]).filter(|_| k > 0) {
+            Some(n) => chunked(py, n, 4 + 2 * s, |a, b| {
+                let (qc, vc) = (&qs[4 * a..4 * b], &vs[s * a..s * b]);
+                core_yaw::to_invariant(qc, vc, k, &dir, conv, &mut os[s * a..s * b])
+                    .map_err(|e| shift_rows(e, a, k))
+            }),
+            None => Ok(py
+                .detach(|| in_pool(|| core_yaw::to_invariant(qs, vs, k, &dir, conv, os)))
+                .map_err(CoreError)?),
+        }
     })
 }
 
 #[pyfunction]
-#[pyo3(signature = (quat, vectors, k, direction, up, scalar_first, out_quat, out_vectors))]
+#[pyo3(signature = (quat, vectors, k, direction, up, scalar_first, out_quat, out_vectors, on_invalid="raise"))]
 #[allow(clippy::too_many_arguments)]
 fn canonicalize_with_vectors(
     py: Python<'_>,
@@ -174,8 +223,9 @@ fn canonicalize_with_vectors(
     scalar_first: bool,
     out_quat: &Bound<'_, PyAny>,
     out_vectors: &Bound<'_, PyAny>,
+    on_invalid: &str,
 ) -> PyResult<()> {
-    let conv = conventions(&up, scalar_first)?;
+    let conv = conventions(&up, scalar_first, on_invalid)?;
     let dir = self::direction(direction, conv)?;
     with_float!(quat, "quat", T => {
         let q: PyReadonlyArray1<T> = read(quat, "quat")?;
@@ -184,11 +234,23 @@ fn canonicalize_with_vectors(
         let mut ov: PyReadwriteArray1<T> = write(out_vectors, "out")?;
         let (qs, vs) = (q.as_slice()?, v.as_slice()?);
         let (oqs, ovs) = (oq.as_slice_mut()?, ov.as_slice_mut()?);
-        py.detach(|| {
-            in_pool(|| core_yaw::canonicalize_with_vectors(qs, vs, k, &dir, conv, oqs, ovs))
-        })
-        .map_err(CoreError)?;
-        Ok(())
+        let s = k.saturating_mul(3);
+        let bufs = [(qs.len(), 4), (vs.len(), s), (oqs.len(), 4), (ovs.len(), s)];
+        match frames_of(&bufs).filter(|_| k > 0) {
+            Some(n) => chunked(py, n, 8 + 2 * s, |a, b| {
+                let (qc, vc) = (&qs[4 * a..4 * b], &vs[s * a..s * b]);
+                let (oqc, ovc) = (&mut oqs[4 * a..4 * b], &mut ovs[s * a..s * b]);
+                core_yaw::canonicalize_with_vectors(qc, vc, k, &dir, conv, oqc, ovc)
+                    .map_err(|e| shift_rows(e, a, k))
+            }),
+            None => Ok(py
+                .detach(|| {
+                    in_pool(|| {
+                        core_yaw::canonicalize_with_vectors(qs, vs, k, &dir, conv, oqs, ovs)
+                    })
+                })
+                .map_err(CoreError)?),
+        }
     })
 }
 

@@ -119,12 +119,14 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
     if s2.sqrt() <= COLLINEAR {
         return degenerate(perpendicular(a, &prefer), Case::Collinear);
     }
+    crate::interrupt::check()?;
     let c = p.get(ic);
     let pole = unit(cross(a, c)).unwrap_or([0.0, 1.0, 0.0]);
     let (dd, id) = argmax(n, |t| dot(pole, p.get(t)).abs());
     if dd <= COPLANAR {
         return degenerate(orient_sign(pole, &prefer), Case::GreatCircle);
     }
+    crate::interrupt::check()?;
     let d = p.get(id);
     let neg = |v: [f64; 3]| scale(v, -1.0);
     let Some(mut hull) = Hull::tetrahedron([
@@ -137,7 +139,7 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
     };
     hull.insert(neg(c), (ic as u32, true), None);
     hull.insert(neg(d), (id as u32, true), None);
-    let tree = Tree::build(p);
+    let tree = Tree::build(p)?;
     let seeds = SEEDS.min(n);
     for k in 0..seeds {
         let t = tree.frame[k * n / seeds];
@@ -150,6 +152,7 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
     // The refuted facet whose normal scored best: the answer if none can be certified.
     let mut fallback: Option<(f64, u32)> = None;
     loop {
+        crate::interrupt::check()?;
         let Some(top) = hull.nearest_facet() else {
             f = fallback
                 .ok_or_else(|| Error::Invalid("internal: empty hull".into()))?

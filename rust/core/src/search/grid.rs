@@ -79,9 +79,15 @@ pub fn grid(p: &UpPoints, samples: usize, accel: GridAccel) -> Result<GridFound>
             .copied()
             .unwrap_or_else(|| lattice_point(i, samples))
     };
-    let tree = (accel == GridAccel::Tree).then(|| Tree::build(p));
+    let tree = match accel {
+        GridAccel::Tree => Some(Tree::build(p)?),
+        GridAccel::Scan => None,
+    };
     let best = core::sync::atomic::AtomicU64::new(f64::INFINITY.to_bits());
     let score = |i: usize| -> Option<(f64, usize)> {
+        if crate::interrupt::requested() {
+            return None;
+        }
         let stop = f64::from_bits(best.load(core::sync::atomic::Ordering::Relaxed));
         let m = match &tree {
             Some(t) => t.max_abs_dot(point(i), stop)?.0,
@@ -110,6 +116,7 @@ pub fn grid(p: &UpPoints, samples: usize, accel: GridAccel) -> Result<GridFound>
             .map(score)
             .reduce(|| None, pick)
     };
+    crate::interrupt::check()?;
     let (m, i) = winner.ok_or_else(|| Error::Invalid("no candidate was scored".into()))?;
     let r = point(i);
     let (m2, t) = match &tree {

@@ -64,10 +64,15 @@ fn line_angle(r: [f64; 3], p: [f64; 3]) -> f64 {
     norm(cross(r, p)).atan2(dot(r, p).abs())
 }
 
-/// `(max, lowest index attaining it)` of `f(t)` over `0..n`, in parallel chunks.
+/// `(max, lowest index attaining it)` of `f(t)` over `0..n`, in parallel chunks. After an
+/// interrupt request the remaining chunks are skipped (the caller checks and returns
+/// [`Error::Interrupted`]).
 fn argmax<F: Fn(usize) -> f64 + Sync>(n: usize, f: F) -> (f64, usize) {
     let run = |s: usize, e: usize| {
         let (mut m, mut at) = (f64::NEG_INFINITY, s);
+        if crate::interrupt::requested() {
+            return (m, at);
+        }
         for t in s..e {
             let v = f(t);
             if v > m {
@@ -108,6 +113,7 @@ pub fn evaluate(p: &UpPoints, r: [f64; 3]) -> Result<Found> {
     let (m, t) = argmax(p.len(), |t| {
         (r[0] * p.x[t] + r[1] * p.y[t] + r[2] * p.z[t]).abs()
     });
+    crate::interrupt::check()?;
     Ok(finish(p, r, m, t))
 }
 

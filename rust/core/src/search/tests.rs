@@ -2,7 +2,7 @@ use super::points::up_in_root;
 use super::tree::Tree;
 use super::*;
 use crate::vec3::scale;
-use crate::yaw::{Conventions, Up};
+use crate::yaw::{Conventions, OnInvalid, Up};
 
 /// SplitMix64: a tiny deterministic generator for test data.
 struct Rng(u64);
@@ -176,6 +176,7 @@ fn bad_input_is_an_error() {
     let conv = Conventions {
         up: Up::Y,
         scalar_first: false,
+        on_invalid: OnInvalid::Raise,
     };
     let e = UpPoints::from_quat::<f64>(&[], conv).unwrap_err();
     assert!(e.to_string().contains("no frames"));
@@ -227,7 +228,7 @@ fn timing_tree() {
     for n in [100_000usize, 1_000_000] {
         let p = random_points(12, n, 1.0);
         let t0 = std::time::Instant::now();
-        let tree = Tree::build(&p);
+        let tree = Tree::build(&p).unwrap();
         let tb = t0.elapsed();
         let mut rng = Rng(5);
         let t0 = std::time::Instant::now();
@@ -321,6 +322,7 @@ fn search_clips_answers_each_clip_in_order_with_its_own_error() {
     let conv = Conventions {
         up: Up::Y,
         scalar_first: false,
+        on_invalid: OnInvalid::Raise,
     };
     let good = [0.0f64, 0.0, 0.0, 1.0, 0.1, 0.2, 0.0, 0.9];
     let bad = [0.0f64; 4];

@@ -99,7 +99,7 @@ fn sort_key(v: [f64; 3]) -> u32 {
 }
 
 /// `key << 32 | frame` words sorted by key, stably: a two-pass LSD radix sort (10 + 9 bits).
-fn radix_sort(keys: Vec<u64>) -> Vec<u64> {
+fn radix_sort(keys: Vec<u64>) -> crate::Result<Vec<u64>> {
     let n = keys.len();
     let mut a = keys;
     let mut b = vec![0u64; n];
@@ -112,19 +112,25 @@ fn radix_sort(keys: Vec<u64>) -> Vec<u64> {
         for k in 0..(1 << bits) {
             count[k + 1] += count[k];
         }
+        crate::interrupt::check()?;
         for &w in &a {
             let d = ((w >> shift) & mask) as usize;
             b[count[d]] = w;
             count[d] += 1;
         }
         core::mem::swap(&mut a, &mut b);
+        crate::interrupt::check()?;
     }
-    a
+    Ok(a)
 }
 
 impl Tree {
     /// Builds the tree over every point of `p` (at least one).
-    pub(crate) fn build(p: &UpPoints) -> Tree {
+    ///
+    /// # Errors
+    /// [`crate::Error::Interrupted`] when [`crate::interrupt::request`] is seen between the
+    /// phases (keys, sort, gather, leaves).
+    pub(crate) fn build(p: &UpPoints) -> crate::Result<Tree> {
         let n = p.len();
         let key = |t: usize| -> u64 { (u64::from(sort_key(p.get(t))) << 32) | t as u64 };
         let keys: Vec<u64> = if n > PAR {
@@ -132,7 +138,8 @@ impl Tree {
         } else {
             (0..n).map(key).collect()
         };
-        let order: Vec<u32> = radix_sort(keys).into_iter().map(|w| w as u32).collect();
+        crate::interrupt::check()?;
+        let order: Vec<u32> = radix_sort(keys)?.into_iter().map(|w| w as u32).collect();
         let gather = |src: &[f64]| -> Vec<f64> {
             if n > PAR {
                 order
@@ -145,6 +152,7 @@ impl Tree {
             }
         };
         let (x, y, z) = (gather(&p.x), gather(&p.y), gather(&p.z));
+        crate::interrupt::check()?;
         let leaves = n.div_ceil(LEAF).max(1);
         let base = leaves.next_power_of_two();
         let mut axis = vec![[0.0; 3]; 2 * base];
@@ -200,7 +208,7 @@ impl Tree {
             axis[k] = a;
             cs[k] = [c, (1.0 - c * c).max(0.0).sqrt()];
         }
-        Tree {
+        Ok(Tree {
             x,
             y,
             z,
@@ -208,7 +216,7 @@ impl Tree {
             axis,
             cs,
             base,
-        }
+        })
     }
 
     /// Number of points.

@@ -4,7 +4,9 @@
 //! streaming stores.
 
 use super::conventions::{Conventions, DirT, Direction, Up};
-use super::rows::{first_bad_frame, frame_error, load, read_parts, store, write_parts};
+use super::rows::{
+    fill_nan, first_bad_frame, frame_error, load, nan_bad_vectors, read_parts, store, write_parts,
+};
 use super::scalar::{yaw_cs, yaw_quat_of, yaw_rotate, BLOCK};
 use super::stream::{stream_copy, stream_fence, STREAM_BYTES};
 use crate::error::Result;
@@ -158,8 +160,9 @@ fn yaw_block<T: Real, const Z: bool, const SF: bool>(
 }
 
 /// One block of frames through the scalar path (`load`, `yaw_cs`, `yaw_rotate`): for blocks
-/// holding quaternions too small or too large for the block kernel's squared norm. The
-/// caller has checked every row is usable.
+/// holding quaternions too small or too large for the block kernel's squared norm, and
+/// (under [`super::OnInvalid::Nan`]) for blocks with unusable rows: a bad quaternion gives a
+/// NaN output quaternion and NaN vectors, a non-finite vector a NaN output vector.
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
@@ -180,6 +183,10 @@ fn slow_block<T: Real>(
     for i in 0..n {
         let r = first + i;
         let Ok(q) = load::<T>(&quat[4 * r..4 * r + 4], sf) else {
+            if let Some(o) = oq.as_deref_mut() {
+                fill_nan(&mut o[4 * i..4 * i + 4]);
+            }
+            fill_nan(&mut ov[stride * i..stride * (i + 1)]);
             continue;
         };
         let (c, s, _, _) = yaw_cs(q, d, up);
@@ -191,13 +198,17 @@ fn slow_block<T: Real>(
         for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
             yaw_rotate(c, s, v, o, up);
         }
+        if !T::none_special(vrow) {
+            nan_bad_vectors(vrow, orow);
+        }
     }
 }
 
 /// The fused yaw kernel on one chunk of frames `r0..r0 + rows`: for each block of frames,
 /// the yaws (and, with `oq`, the canonical quaternions) first, then the `k` vectors of each
 /// frame rotated by them into `ov`. `Z` and `SF` fix the conventions at compile time.
-/// Returns the first unusable frame.
+/// Returns the first unusable frame, or with `nan` writes NaN for it (through `slow_block`,
+/// so the policy costs nothing on blocks that pass the checks).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
@@ -210,6 +221,7 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
     mut oq: Option<&mut [T]>,
     ov: &mut [T],
     stream: bool,
+    nan: bool,
 ) -> Option<usize> {
     let stride = 3 * k;
     let mut b = Block::<T>::new();
@@ -224,15 +236,16 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         let n = BLOCK.min(rows - b0);
         let (first, last) = (r0 + b0, r0 + b0 + n);
         let vblk = &vecs[stride * first..stride * last];
-        if !T::none_special(vblk) {
-            return Some(first_bad_frame(quat, vecs, stride, first, n, SF).unwrap_or(first));
-        }
-        if !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
-            if let Some(bad) = first_bad_frame(quat, vecs, stride, first, n, SF) {
-                return Some(bad);
+        let special = !T::none_special(vblk);
+        if special || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
+            if !nan {
+                if let Some(bad) = first_bad_frame(quat, vecs, stride, first, n, SF) {
+                    return Some(bad);
+                }
             }
-            // Every row is usable but some squared norm under- or overflows: redo this
-            // block frame by frame through `load`'s careful normalisation.
+            // Every row is usable but some squared norm under- or overflows (or, with
+            // `nan`, some rows are unusable): redo this block frame by frame through
+            // `load`'s careful normalisation.
             let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
             let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
             slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk);
@@ -275,6 +288,7 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
     d: &DirT<T>,
     oq: Option<&mut [T]>,
     ov: &mut [T],
+    nan: bool,
 ) -> Option<usize> {
     let stride = 3 * k;
     let work = 8 + 2 * stride;
@@ -289,12 +303,14 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
         #[cfg(target_arch = "x86_64")]
         let bad = if wide {
             // SAFETY: `wide_simd` checked at run time that this CPU has AVX2.
-            unsafe { yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream) }
+            unsafe {
+                yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
+            }
         } else {
-            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream)
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let bad = yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream);
+        let bad = yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan);
         if stream {
             stream_fence();
         }
@@ -345,8 +361,9 @@ unsafe fn yaw_frames_chunk_avx2<T: Real, const Z: bool, const SF: bool>(
     oq: Option<&mut [T]>,
     ov: &mut [T],
     stream: bool,
+    nan: bool,
 ) -> Option<usize> {
-    yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream)
+    yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
 }
 
 /// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).
@@ -360,11 +377,12 @@ pub(super) fn yaw_frames<T: Real>(
     ov: &mut [T],
 ) -> Result<()> {
     let d = dir.cast::<T>();
+    let nan = conv.on_invalid.is_nan();
     let bad = match (conv.up, conv.scalar_first) {
-        (Up::Y, false) => yaw_frames_par::<T, false, false>(quat, vecs, k, &d, oq, ov),
-        (Up::Y, true) => yaw_frames_par::<T, false, true>(quat, vecs, k, &d, oq, ov),
-        (Up::Z, false) => yaw_frames_par::<T, true, false>(quat, vecs, k, &d, oq, ov),
-        (Up::Z, true) => yaw_frames_par::<T, true, true>(quat, vecs, k, &d, oq, ov),
+        (Up::Y, false) => yaw_frames_par::<T, false, false>(quat, vecs, k, &d, oq, ov, nan),
+        (Up::Y, true) => yaw_frames_par::<T, false, true>(quat, vecs, k, &d, oq, ov, nan),
+        (Up::Z, false) => yaw_frames_par::<T, true, false>(quat, vecs, k, &d, oq, ov, nan),
+        (Up::Z, true) => yaw_frames_par::<T, true, true>(quat, vecs, k, &d, oq, ov, nan),
     };
     match bad {
         None => Ok(()),

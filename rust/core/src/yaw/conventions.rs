@@ -36,13 +36,49 @@ impl Up {
     }
 }
 
-/// Conventions every call carries: the world vertical and the quaternion layout.
+/// What a batch kernel does with an unusable row (zero-norm or non-finite quaternion,
+/// non-finite vector).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OnInvalid {
+    /// Return [`crate::Error::BadRow`] naming the first bad row (the default).
+    #[default]
+    Raise,
+    /// Write NaN into that row's outputs and go on: a bad quaternion makes its whole output
+    /// row (and all its vectors) NaN, a bad vector only that vector.
+    Nan,
+}
+
+impl OnInvalid {
+    /// Whether bad rows become NaN rows.
+    #[inline(always)]
+    #[must_use]
+    pub fn is_nan(self) -> bool {
+        self == OnInvalid::Nan
+    }
+}
+
+/// Conventions every call carries: the world vertical, the quaternion layout and the
+/// invalid-row policy.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Conventions {
     /// The world vertical.
     pub up: Up,
     /// `true`: rows are (w, x, y, z) (DeepMimic); `false`: (x, y, z, w) (scipy, glam).
     pub scalar_first: bool,
+    /// What to do with unusable rows.
+    pub on_invalid: OnInvalid,
+}
+
+impl Conventions {
+    /// The conventions `up` and `scalar_first`, raising on bad rows.
+    #[must_use]
+    pub fn new(up: Up, scalar_first: bool) -> Self {
+        Conventions {
+            up,
+            scalar_first,
+            on_invalid: OnInvalid::Raise,
+        }
+    }
 }
 
 /// A unit direction `r` in the root frame, with its own heading precomputed.

@@ -9,7 +9,9 @@
 //! Everything here works on flat row-major buffers: quaternions are rows of 4 in
 //! (x, y, z, w) or, with `scalar_first`, (w, x, y, z) order; vectors are rows of 3.
 //! Quaternions need not be unit: each row is normalised, and a zero-norm or non-finite
-//! row is an error that names the first such row.
+//! row is an error that names the first such row, or with [`OnInvalid::Nan`] a NaN output
+//! row (a non-finite vector: a NaN output vector). The policy is looked at only where a row
+//! has already failed its check, so valid batches run the same code either way.
 
 mod block;
 mod conventions;
@@ -17,14 +19,14 @@ mod rows;
 mod scalar;
 mod stream;
 
-pub use conventions::{Conventions, Direction, Up};
+pub use conventions::{Conventions, Direction, OnInvalid, Up};
 pub(crate) use rows::load;
 
 use crate::error::{Error, Result};
 use crate::par::for_row_chunks;
 use crate::real::Real;
 use block::yaw_frames;
-use rows::{quat_error, rename, store};
+use rows::{fill_nan, quat_error, rename, store};
 use scalar::{map_frames, map_quat_rows, yaw_cs, yaw_quat_of};
 
 fn check_len(what: &str, got: usize, expected: usize) -> Result<()> {
@@ -72,7 +74,7 @@ pub fn yaw_angle<T: Real>(
 ) -> Result<()> {
     let d = dir.cast::<T>();
     let pi = T::from_f64(core::f64::consts::PI);
-    map_quat_rows(quat, out, 1, conv.scalar_first, |q, o| {
+    map_quat_rows(quat, out, 1, conv, |q, o| {
         let (c, s, _, _) = yaw_cs(q, &d, conv.up);
         let t = s.atan2(c);
         // atan2(-0, negative) is -pi; the contract's interval is (-pi, pi].
@@ -91,7 +93,7 @@ pub fn yaw_quat<T: Real>(
     out: &mut [T],
 ) -> Result<()> {
     let d = dir.cast::<T>();
-    map_quat_rows(quat, out, 4, conv.scalar_first, |q, o| {
+    map_quat_rows(quat, out, 4, conv, |q, o| {
         let (c, s, _, _) = yaw_cs(q, &d, conv.up);
         store::<T>(yaw_quat_of(c, s, conv.up), o, conv.scalar_first);
     })
@@ -124,7 +126,7 @@ pub fn clearance<T: Real>(
     out: &mut [T],
 ) -> Result<()> {
     let d = dir.cast::<T>();
-    map_quat_rows(quat, out, 1, conv.scalar_first, |q, o| {
+    map_quat_rows(quat, out, 1, conv, |q, o| {
         let rp = T::rotate(q, d.r);
         let (bx, by) = conv.up.heading_coords(rp);
         o[0] = (bx * bx + by * by).sqrt().atan2(rp[conv.up.index()].abs());
@@ -135,7 +137,14 @@ pub fn clearance<T: Real>(
 ///
 /// # Errors
 /// Shape mismatch, or the first zero-norm / non-finite row of `a` or `b`.
-pub fn multiply<T: Real>(a: &[T], b: &[T], scalar_first: bool, out: &mut [T]) -> Result<()> {
+pub fn multiply<T: Real>(
+    a: &[T],
+    b: &[T],
+    scalar_first: bool,
+    on_invalid: OnInvalid,
+    out: &mut [T],
+) -> Result<()> {
+    let nan = on_invalid.is_nan();
     check_len("a", a.len(), 4 * (a.len() / 4))?;
     check_len("b", b.len(), a.len())?;
     check_len("out", out.len(), a.len())?;
@@ -148,6 +157,10 @@ pub fn multiply<T: Real>(a: &[T], b: &[T], scalar_first: bool, out: &mut [T]) ->
                 load::<T>(&b[4 * r..4 * r + 4], scalar_first),
             ) {
                 (Ok(x), Ok(y)) => (x, y),
+                _ if nan => {
+                    fill_nan(&mut chunk[4 * i..4 * i + 4]);
+                    continue;
+                }
                 _ => return Some(r),
             };
             store::<T>(qa * qb, &mut chunk[4 * i..4 * i + 4], scalar_first);
@@ -176,14 +189,23 @@ pub fn rotate<T: Real>(
     vecs: &[T],
     k: usize,
     scalar_first: bool,
+    on_invalid: OnInvalid,
     out: &mut [T],
 ) -> Result<()> {
-    map_frames(quat, vecs, k, scalar_first, out, |q, vrow, orow| {
-        for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
-            let r = T::rotate(q, [v[0], v[1], v[2]]);
-            o.copy_from_slice(&r);
-        }
-    })
+    map_frames(
+        quat,
+        vecs,
+        k,
+        scalar_first,
+        on_invalid.is_nan(),
+        out,
+        |q, vrow, orow| {
+            for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
+                let r = T::rotate(q, [v[0], v[1], v[2]]);
+                o.copy_from_slice(&r);
+            }
+        },
+    )
 }
 
 /// Rotates, for each frame `t`, its `k` vectors by `g_y` of `quat[t]`: one fused pass.
@@ -229,3 +251,5 @@ pub fn canonicalize_with_vectors<T: Real>(
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_invalid;

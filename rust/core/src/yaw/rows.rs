@@ -46,6 +46,25 @@ pub(super) fn load_scaled<T: Real>(
     Ok(T::quat(x * inv, y * inv, z * inv, w * inv))
 }
 
+/// Fills `row` with NaN: the output of an unusable row under [`super::OnInvalid::Nan`].
+#[cold]
+#[inline(never)]
+pub(super) fn fill_nan<T: Real>(row: &mut [T]) {
+    row.fill(T::from_f64(f64::NAN));
+}
+
+/// Sets every output vector (rows of 3 of `out`) whose input vector in `vecs` is not
+/// finite to NaN, so a bad vector gives a whole NaN vector (not a partly finite rotation).
+#[cold]
+#[inline(never)]
+pub(super) fn nan_bad_vectors<T: Real>(vecs: &[T], out: &mut [T]) {
+    for (v, o) in vecs.chunks_exact(3).zip(out.chunks_exact_mut(3)) {
+        if !T::none_special(v) {
+            fill_nan(o);
+        }
+    }
+}
+
 /// Writes `q` into one quaternion row in the given layout.
 #[inline(always)]
 pub(super) fn store<T: Real>(q: T::Quat, row: &mut [T], scalar_first: bool) {

@@ -1,8 +1,8 @@
 //! The row-at-a-time kernels: yaw of one quaternion, half angle, yaw rotation of a vector,
 //! and the checked loops over quaternion rows and over frames that run them.
 
-use super::conventions::{DirT, Up};
-use super::rows::{first_bad_frame, frame_error, load, quat_error};
+use super::conventions::{Conventions, DirT, Up};
+use super::rows::{fill_nan, first_bad_frame, frame_error, load, nan_bad_vectors, quat_error};
 use super::{check_frames, check_len};
 use crate::error::Result;
 use crate::par::for_row_chunks;
@@ -69,16 +69,19 @@ pub(super) fn yaw_rotate<T: Real>(c: T, s: T, v: &[T], o: &mut [T], up: Up) {
     }
 }
 
+/// Applies `f(q, out row)` to every quaternion row; a bad row is an error, or with `nan` a
+/// NaN output row (checked only on the failing branch of `load`: no cost on valid rows).
 pub(super) fn map_quat_rows<T: Real, F>(
     quat: &[T],
     out: &mut [T],
     ostride: usize,
-    sf: bool,
+    conv: Conventions,
     f: F,
 ) -> Result<()>
 where
     F: Fn(T::Quat, &mut [T]) + Sync + Send,
 {
+    let (sf, nan) = (conv.scalar_first, conv.on_invalid.is_nan());
     check_len("quat", quat.len(), 4 * (out.len() / ostride))?;
     check_len("out", out.len(), ostride * (quat.len() / 4))?;
     let bad = for_row_chunks(out, ostride, 4 + ostride, |r0, chunk| {
@@ -91,6 +94,7 @@ where
         {
             match load::<T>(qrow, sf) {
                 Ok(q) => f(q, orow),
+                Err(_) if nan => fill_nan(orow),
                 Err(_) => return Some(r0 + i),
             }
         }
@@ -108,12 +112,15 @@ where
 pub(super) const BLOCK: usize = 32;
 
 /// Checks every frame, then applies `f(q, vector row, out row)`; block-wise finiteness
-/// checks keep the per-frame loop free of reductions.
+/// checks keep the per-frame loop free of reductions. With `nan`, a bad quaternion gives a
+/// NaN output row and a non-finite vector a NaN output vector.
+#[allow(clippy::too_many_arguments)]
 pub(super) fn map_frames<T: Real, F>(
     quat: &[T],
     vecs: &[T],
     k: usize,
     sf: bool,
+    nan: bool,
     out: &mut [T],
     f: F,
 ) -> Result<()>
@@ -129,7 +136,8 @@ where
         for b0 in (0..rows).step_by(BLOCK) {
             let n = BLOCK.min(rows - b0);
             let (first, last) = (r0 + b0, r0 + b0 + n);
-            if !T::none_special(&vecs[stride * first..stride * last]) {
+            let special = !T::none_special(&vecs[stride * first..stride * last]);
+            if special && !nan {
                 return Some(first_bad_frame(quat, vecs, stride, first, n, sf).unwrap_or(first));
             }
             for (i, ((qrow, vrow), orow)) in quat[4 * first..4 * last]
@@ -138,10 +146,15 @@ where
                 .zip(chunk[stride * b0..stride * (b0 + n)].chunks_exact_mut(stride))
                 .enumerate()
             {
-                let Ok(q) = load::<T>(qrow, sf) else {
-                    return Some(first + i);
-                };
-                f(q, vrow, orow);
+                match load::<T>(qrow, sf) {
+                    Ok(q) => f(q, vrow, orow),
+                    Err(_) if nan => fill_nan(orow),
+                    Err(_) => return Some(first + i),
+                }
+            }
+            if special {
+                let ob = &mut chunk[stride * b0..stride * (b0 + n)];
+                nan_bad_vectors(&vecs[stride * first..stride * last], ob);
             }
         }
         None

@@ -13,6 +13,7 @@ fn yaw_about_up(phi: f64, up: Up) -> [f64; 4] {
 const Y: Conventions = Conventions {
     up: Up::Y,
     scalar_first: false,
+    on_invalid: OnInvalid::Raise,
 };
 
 #[test]
@@ -93,7 +94,7 @@ fn large_finite_vectors_are_not_called_non_finite() {
     assert_eq!(o, v);
     let v = [1.0, f64::INFINITY, 0.0, 1.0, 2.0, 3.0];
     let mut o = [0.0; 6];
-    let e = rotate(&q, &v, 2, false, &mut o).unwrap_err();
+    let e = rotate(&q, &v, 2, false, OnInvalid::Raise, &mut o).unwrap_err();
     assert_eq!(e.to_string(), "vectors[0] is not finite (NaN or infinity)");
 }
 
@@ -101,13 +102,14 @@ fn large_finite_vectors_are_not_called_non_finite() {
 fn bad_lengths_are_errors_not_panics() {
     let d = Direction::new([1.0, 0.0, 0.0], Up::Y).unwrap();
     let mut o = [0.0; 5];
-    assert!(multiply(&[1.0; 5], &[1.0; 5], false, &mut o).is_err());
+    assert!(multiply(&[1.0; 5], &[1.0; 5], false, OnInvalid::Raise, &mut o).is_err());
     let mut o = [0.0; 3];
     assert!(rotate(
         &[0.0, 0.0, 0.0, 1.0],
         &[1.0; 3],
         usize::MAX / 2,
         false,
+        OnInvalid::Raise,
         &mut o
     )
     .is_err());
@@ -132,6 +134,7 @@ fn invariance_under_world_yaw() {
     let conv = Conventions {
         up: Up::Z,
         scalar_first: true,
+        on_invalid: OnInvalid::Raise,
     };
     let g = [0.8f64, 0.1, -0.4, 0.3]; // (w, x, y, z), not unit
     let v = [0.2, 0.5, -1.0];
@@ -184,14 +187,15 @@ fn block_kernels_match_the_per_frame_formulas() {
             let conv = Conventions {
                 up,
                 scalar_first: sf,
+                on_invalid: OnInvalid::Raise,
             };
             let d = Direction::new(r, up).unwrap();
             let mut gy = vec![0.0; 4 * frames];
             yaw_quat(&quat, &d, conv, &mut gy).unwrap();
             let mut want_q = vec![0.0; 4 * frames];
-            multiply(&gy, &quat, sf, &mut want_q).unwrap();
+            multiply(&gy, &quat, sf, OnInvalid::Raise, &mut want_q).unwrap();
             let mut want_v = vec![0.0; 3 * k * frames];
-            rotate(&gy, &vecs, k, sf, &mut want_v).unwrap();
+            rotate(&gy, &vecs, k, sf, OnInvalid::Raise, &mut want_v).unwrap();
             let (mut oq, mut ov) = (vec![0.0; 4 * frames], vec![0.0; 3 * k * frames]);
             canonicalize_with_vectors(&quat, &vecs, k, &d, conv, &mut oq, &mut ov).unwrap();
             let mut cq = vec![0.0; 4 * frames];
@@ -252,6 +256,7 @@ fn streamed_outputs_equal_cached_ones() {
     let conv = Conventions {
         up: Up::Z,
         scalar_first: false,
+        on_invalid: OnInvalid::Raise,
     };
     let d = Direction::new([1.0, 0.0, 0.0], Up::Z).unwrap();
     let mut big = vec![0.0; 3 * k * frames + 1];
