@@ -74,6 +74,9 @@ impl UpPoints {
             z: vec![0.0; n],
         };
         let fill = |r0: usize, xs: &mut [f64], ys: &mut [f64], zs: &mut [f64]| {
+            if crate::interrupt::requested() {
+                return None; // the check after the loop reports it
+            }
             for i in 0..xs.len() {
                 let t = r0 + i;
                 let r = &quat[4 * t..4 * t + 4];
@@ -112,6 +115,7 @@ impl UpPoints {
                     },
                 )
         };
+        crate::interrupt::check()?;
         match bad {
             Some(e) => Err(e),
             None => Ok(p),

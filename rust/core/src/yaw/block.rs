@@ -204,6 +204,35 @@ fn slow_block<T: Real>(
     }
 }
 
+/// A block that failed the fast checks, off the hot loop: its first unusable frame (unless
+/// `nan`), else the block redone frame by frame through [`slow_block`] (squared norms that
+/// under- or overflow, or with `nan` unusable rows that become NaN).
+#[cold]
+#[inline(never)]
+#[allow(clippy::too_many_arguments)]
+fn redo_block<T: Real>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    z_up: bool,
+    sf: bool,
+    first: usize,
+    n: usize,
+    oq: Option<&mut [T]>,
+    ov: &mut [T],
+    nan: bool,
+) -> Option<usize> {
+    if !nan {
+        let bad = first_bad_frame(quat, vecs, 3 * k, first, n, sf);
+        if bad.is_some() {
+            return bad;
+        }
+    }
+    slow_block::<T>(quat, vecs, k, d, z_up, sf, first, n, oq, ov);
+    None
+}
+
 /// The fused yaw kernel on one chunk of frames `r0..r0 + rows`: for each block of frames,
 /// the yaws (and, with `oq`, the canonical quaternions) first, then the `k` vectors of each
 /// frame rotated by them into `ov`. `Z` and `SF` fix the conventions at compile time.
@@ -238,17 +267,12 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         let vblk = &vecs[stride * first..stride * last];
         let special = !T::none_special(vblk);
         if special || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
-            if !nan {
-                if let Some(bad) = first_bad_frame(quat, vecs, stride, first, n, SF) {
-                    return Some(bad);
-                }
-            }
-            // Every row is usable but some squared norm under- or overflows (or, with
-            // `nan`, some rows are unusable): redo this block frame by frame through
-            // `load`'s careful normalisation.
             let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
             let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
-            slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk);
+            let bad = redo_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan);
+            if bad.is_some() {
+                return bad;
+            }
             continue;
         }
         if let Some(oq) = oq.as_deref_mut() {
