@@ -159,10 +159,11 @@ fn yaw_block<T: Real, const Z: bool, const SF: bool>(
     b.n2[..n.min(BLOCK)].iter().all(|&n2| n2 >= lo && n2 <= hi)
 }
 
-/// One block of frames through the scalar path (`load`, `yaw_cs`, `yaw_rotate`): for blocks
-/// holding quaternions too small or too large for the block kernel's squared norm, and
-/// (under [`super::OnInvalid::Nan`]) for blocks with unusable rows: a bad quaternion gives a
-/// NaN output quaternion and NaN vectors, a non-finite vector a NaN output vector.
+/// A block that failed the fast checks, off the hot loop: its first unusable frame (unless
+/// `nan`), else the block redone frame by frame through the scalar path (`load`, `yaw_cs`,
+/// `yaw_rotate`): for quaternions too small or too large for the block kernel's squared
+/// norm, and (under [`super::OnInvalid::Nan`]) unusable rows: a bad quaternion gives a NaN
+/// output quaternion and NaN vectors, a non-finite vector a NaN output vector.
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
@@ -177,9 +178,16 @@ fn slow_block<T: Real>(
     n: usize,
     mut oq: Option<&mut [T]>,
     ov: &mut [T],
-) {
-    let up = if z_up { Up::Z } else { Up::Y };
+    nan: bool,
+) -> Option<usize> {
     let stride = 3 * k;
+    if !nan {
+        let bad = first_bad_frame(quat, vecs, stride, first, n, sf);
+        if bad.is_some() {
+            return bad;
+        }
+    }
+    let up = if z_up { Up::Z } else { Up::Y };
     for i in 0..n {
         let r = first + i;
         let Ok(q) = load::<T>(&quat[4 * r..4 * r + 4], sf) else {
@@ -202,34 +210,6 @@ fn slow_block<T: Real>(
             nan_bad_vectors(vrow, orow);
         }
     }
-}
-
-/// A block that failed the fast checks, off the hot loop: its first unusable frame (unless
-/// `nan`), else the block redone frame by frame through [`slow_block`] (squared norms that
-/// under- or overflow, or with `nan` unusable rows that become NaN).
-#[cold]
-#[inline(never)]
-#[allow(clippy::too_many_arguments)]
-fn redo_block<T: Real>(
-    quat: &[T],
-    vecs: &[T],
-    k: usize,
-    d: &DirT<T>,
-    z_up: bool,
-    sf: bool,
-    first: usize,
-    n: usize,
-    oq: Option<&mut [T]>,
-    ov: &mut [T],
-    nan: bool,
-) -> Option<usize> {
-    if !nan {
-        let bad = first_bad_frame(quat, vecs, 3 * k, first, n, sf);
-        if bad.is_some() {
-            return bad;
-        }
-    }
-    slow_block::<T>(quat, vecs, k, d, z_up, sf, first, n, oq, ov);
     None
 }
 
@@ -269,7 +249,7 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         if special || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
             let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
             let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
-            let bad = redo_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan);
+            let bad = slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan);
             if bad.is_some() {
                 return bad;
             }
