@@ -237,7 +237,7 @@ def test_joints_equal_smplx_lbs_exactly_in_float64(models, J):
 
 
 def test_real_file_shapes_are_what_the_fixture_writes(models):
-    """The synthetic files carry the real keys and shapes (the brief of issue 9)."""
+    """The synthetic files carry the real keys and shapes of SMPL-H and SMPL-X files."""
     for J, spec in ((52, SMPLH), (55, SMPLX)):
         z = np.load(models[J])
         assert z["v_template"].shape == (spec["V"], 3)
