@@ -1,5 +1,5 @@
 """Ctrl-C inside long calls: a SIGINT in the middle of a big canonicalization, a grid or an
-exact search raises KeyboardInterrupt promptly (checked in a subprocess; the delay is from
+exact search, or a big BVH parse raises KeyboardInterrupt promptly (checked in a subprocess; the delay is from
 the parent's ``send_signal`` to the child's ``except KeyboardInterrupt``, on the wall clock
 both share: a handler's own timestamp would only say when Python got control back)."""
 
@@ -38,6 +38,15 @@ CHILD = textwrap.dedent(
         q[:] = (0.1, 0.2, 0.3, 0.9)
         out = np.empty_like(q)
         work = lambda: [dirinv.canonicalize(q, (1.0, 0.0, 0.0), out=out) for _ in range(50)]
+    elif kind == "bvh":
+        frames = 3_000_000  # about half a second a parse: the stop must come from inside it
+        head = ("HIERARCHY|ROOT a|{|OFFSET 0 0 0|CHANNELS 6 Xposition Yposition Zposition "
+                "Zrotation Xrotation Yrotation|JOINT b|{|OFFSET 0 1 0|CHANNELS 3 Zrotation "
+                "Xrotation Yrotation|End Site|{|OFFSET 0 1 0|}|}|}|MOTION|Frames: %d|"
+                "Frame Time: 0.01|" % frames).replace("|", chr(10))
+        line = "0.5 1.25 -2 10.5 20.25 -30 1 2 3" + chr(10)
+        data = (head + line * frames).encode()
+        work = lambda: [dirinv._core.parse_bvh(data) for _ in range(200)]
     else:
         n = 10_000_000 if kind == "grid" else 2_000_000
         q = rng.normal(size=(n, 4))
@@ -58,7 +67,7 @@ CHILD = textwrap.dedent(
 )
 
 
-@pytest.mark.parametrize("kind", ["canonicalize", "grid", "exact"])
+@pytest.mark.parametrize("kind", ["canonicalize", "grid", "exact", "bvh"])
 def test_sigint_interrupts_long_calls(kind):
     # The child imports the same dirinv as this process.
     env = dict(os.environ, PYTHONPATH=os.path.dirname(os.path.dirname(dirinv.__file__)))

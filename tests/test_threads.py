@@ -265,3 +265,64 @@ def test_search_on_array_written_by_another_thread_is_not_a_panic():
             seen.add("busy")
     t.join()
     assert seen
+
+
+#: Every batch function and the searches, for the stress test.
+STRESS = {
+    **RESULTS,
+    "search_exact": lambda q, v: dirinv.motion_direction(q[:4000], method="exact").direction,
+    "search_grid": lambda q, v: (
+        dirinv.motion_direction(q[:4000], method="grid", samples=512).direction
+    ),
+    "search_auto": lambda q, v: dirinv.motion_direction(q[:4000], method="auto").direction,
+}
+
+
+def test_many_threads_on_every_function_while_the_pool_size_changes(restore_threads):
+    """12 Python threads call every batch function and search at once, on inputs above and
+    below the parallel threshold, while another thread keeps changing set_num_threads: every
+    answer is bitwise the serial one, and nothing deadlocks (each join has a timeout)."""
+    big = _inputs(40_000, 3, np.float64)
+    small = _inputs(300, 3, np.float32)
+    sizes = {"big": big, "small": small}
+    dirinv.set_num_threads(1)
+    want = {(n, s): _as_tuple(f(*sizes[s])) for n, f in STRESS.items() for s in sizes}
+    dirinv.set_num_threads(0)
+    names = list(STRESS)
+    errors: list = []
+    mismatches: list = []
+    stop = threading.Event()
+
+    def caller(i):
+        try:
+            for k in range(len(names)):
+                name = names[(i + k) % len(names)]
+                s = "big" if (i + k) % 2 else "small"
+                got = _as_tuple(STRESS[name](*sizes[s]))
+                for a, b in zip(want[name, s], got):
+                    if not np.array_equal(np.asarray(a), np.asarray(b)):
+                        mismatches.append((name, s))
+        except BaseException as e:  # noqa: BLE001 - reported below
+            errors.append(e)
+
+    def resizer():
+        counts = (1, 3, 2, 0, 4)
+        k = 0
+        while not stop.is_set():
+            dirinv.set_num_threads(counts[k % len(counts)])
+            k += 1
+            time.sleep(0.002)
+
+    r = threading.Thread(target=resizer, daemon=True)
+    r.start()
+    threads = [threading.Thread(target=caller, args=(i,), daemon=True) for i in range(12)]
+    for t in threads:
+        t.start()
+    deadline = time.monotonic() + 60
+    for t in threads:
+        t.join(max(0.0, deadline - time.monotonic()))
+    stop.set()
+    r.join(5)
+    assert not any(t.is_alive() for t in threads), "a caller is stuck (deadlock?)"
+    assert not errors, errors
+    assert not mismatches, mismatches

@@ -17,9 +17,11 @@ byte-for-byte the same whenever and wherever they are written.
 from __future__ import annotations
 
 import errno
+import math
 import os
 import tempfile
 import zipfile
+import zlib
 from pathlib import Path
 from typing import IO, Any, BinaryIO, Callable, List, Mapping, Union
 
@@ -189,15 +191,63 @@ def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
     return _atomic_write(Path(path), write)
 
 
+class NpzSizeError(ValueError):
+    """An ``.npz`` member whose ``.npy`` header claims more data than the archive holds."""
+
+    def __init__(self, path: Any, reason: str) -> None:
+        super().__init__(f"{path}: {reason}")
+        self.reason = reason
+
+
+#: Deflate expands at most ~1032:1; a member claiming more than this ratio is a lie.
+_MAX_DEFLATE_RATIO = 1100
+
+
+def _check_sizes(z: Any, path: Any) -> None:
+    """Every ``.npy`` member's claimed shape against the bytes the archive holds for it, so
+    that ``z[key]`` never allocates for data that is not there (NumPy allocates the whole
+    claimed array before it reads)."""
+    fmt = np.lib.format
+    for info in z.zip.infolist():
+        if not info.filename.endswith(".npy"):
+            continue
+        held = info.file_size
+        if info.compress_type != zipfile.ZIP_STORED:
+            held = min(held, info.compress_size * _MAX_DEFLATE_RATIO + 1024)
+        try:
+            with z.zip.open(info) as f:
+                version = fmt.read_magic(f)
+                read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+                shape, _, dtype = read(f)
+                start = f.tell()
+        except (ValueError, OSError, EOFError, zipfile.BadZipFile, zlib.error):
+            continue  # np.load words the error when the member is read
+        claimed = math.prod(shape) * dtype.itemsize
+        if claimed > held - start:
+            raise NpzSizeError(
+                path, f"{info.filename[:-4]!r} claims shape {tuple(shape)} of {dtype} "
+                f"({claimed} bytes), but the archive holds {max(held - start, 0)} bytes for it"
+            )  # fmt: skip
+
+
 def open_npz(path: Any, what: str) -> Any:
     """``np.load(path)`` of an ``.npz`` archive, or a ValueError naming the file and ``what``
-    it should have been (NumPy's own message for a text file talks about pickles)."""
+    it should have been (NumPy's own message for a text file talks about pickles).
+
+    Every member's ``.npy`` header is checked against the bytes the archive holds for it
+    first (:class:`NpzSizeError`): a crafted header cannot make a read allocate more than
+    the file itself backs."""
     try:
         z = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError) as e:
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
         if isinstance(e, (FileNotFoundError, IsADirectoryError, PermissionError)):
             raise
         raise ValueError(f"{path}: not a dirinv {what} file (not an .npz archive).") from None
     if not isinstance(z, np.lib.npyio.NpzFile):
         raise ValueError(f"{path}: not a dirinv {what} file (a single .npy array, not an .npz).")
+    try:
+        _check_sizes(z, path)
+    except BaseException:
+        z.close()
+        raise
     return z

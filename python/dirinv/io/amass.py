@@ -24,12 +24,13 @@ from __future__ import annotations
 import math
 import os
 import zipfile
+import zlib
 from pathlib import Path
 from typing import Any, Mapping, Optional, Union
 
 import numpy as np
 
-from .._files import open_npz
+from .._files import NpzSizeError, open_npz
 from ..motion import Motion, PathLike
 from ..rotations import axis_angle_to_quat
 from .body_model import _BODY, FACING, LATERAL, BodyModel, load_body_model
@@ -81,6 +82,8 @@ def _get(z: Any, key: str, path: Any) -> np.ndarray:
         return np.asarray(z[key])
     except ValueError as e:  # object arrays need pickle, which is never allowed
         raise MotionFileError(path, 0, f"cannot read {key!r} without unpickling: {e}") from None
+    except (zipfile.BadZipFile, zlib.error, EOFError, OSError) as e:  # a damaged member
+        raise MotionFileError(path, 0, f"cannot read {key!r}: damaged archive ({e})") from None
 
 
 def _numbers(a: np.ndarray, key: str, path: Any) -> np.ndarray:
@@ -208,6 +211,8 @@ def read_amass(
     """
     try:
         archive = open_npz(os.fspath(path), "AMASS motion")
+    except NpzSizeError as e:
+        raise MotionFileError(path, 0, e.reason) from None
     except ValueError as e:
         raise MotionFileError(path, 0, "not an AMASS .npz (not a zip archive of arrays)") from e
     with archive as z:

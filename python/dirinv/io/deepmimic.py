@@ -10,9 +10,10 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from functools import lru_cache
 from pathlib import Path
-from typing import List, NamedTuple, Optional
+from typing import Any, List, NamedTuple, Optional
 
 import numpy as np
 
@@ -26,6 +27,8 @@ from .errors import MotionFileError
 __all__ = ["read_deepmimic"]
 
 #: Numbers per joint in a frame row, by joint type ("none": the root's position and rotation).
+#: Nesting past this depth is reported at its line when Python's parser gives up.
+_MAX_NESTING = 100
 _DOFS = {"none": 7, "spherical": 4, "revolute": 1, "fixed": 0}
 
 
@@ -45,15 +48,37 @@ class _Character(NamedTuple):
 
 
 @lru_cache(maxsize=8)
+def _nesting_line(text: str, limit: int) -> int:
+    """1-based line of the first bracket nested deeper than ``limit`` (0 if none)."""
+    depth = 0
+    for m in re.finditer(r"[\[\]{}]", text):
+        depth += 1 if m.group() in "[{" else -1
+        if depth > limit:
+            return text.count("\n", 0, m.start()) + 1
+    return 0
+
+
+def _json_loads(path: str, text: str) -> Any:
+    """``json.loads(text)``, every failure a MotionFileError naming the line: bad JSON, and
+    nesting too deep for Python's parser (a RecursionError otherwise escapes)."""
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as e:
+        raise MotionFileError(path, e.lineno, f"not valid JSON: {e.msg}") from None
+    except RecursionError:
+        line = _nesting_line(text, _MAX_NESTING)
+        raise MotionFileError(
+            path, line, "JSON nested too deep for Python's parser (this line is past "
+            f"{_MAX_NESTING} levels; a DeepMimic file has 3)"
+        ) from None
+
+
 def _character_cached(path: str, mtime: float) -> _Character:
     return _parse_character(path)
 
 
 def _parse_character(path: str) -> _Character:
-    try:
-        doc = json.loads(Path(path).read_text(encoding="utf-8"))
-    except json.JSONDecodeError as e:
-        raise MotionFileError(path, e.lineno, f"not valid JSON: {e.msg}") from None
+    doc = _json_loads(path, Path(path).read_text(encoding="utf-8"))
     try:
         joints = doc["Skeleton"]["Joints"]
     except (KeyError, TypeError):
@@ -128,10 +153,7 @@ def _json_row_line(text: str, row: int) -> int:
 def _frames_via_json(path_s: str, raw: bytes, width: int, char_name: str) -> np.ndarray:
     """The frames table by a full JSON parse, with an error naming the line of any bad row."""
     text = raw.decode("utf-8", "replace")
-    try:
-        doc = json.loads(text)
-    except json.JSONDecodeError as e:
-        raise MotionFileError(path_s, e.lineno, f"not valid JSON: {e.msg}") from None
+    doc = _json_loads(path_s, text)
     if not isinstance(doc, dict) or "Frames" not in doc:
         if isinstance(doc, dict) and "Skeleton" in doc:
             raise MotionFileError(
@@ -212,7 +234,15 @@ def read_deepmimic(
     raw = Path(path).read_bytes()
     width = char.row_width
     arr = _core.deepmimic_frames(raw)  # one pass in Rust; None: take the JSON route
-    if arr is None or arr.ndim != 2 or arr.shape[1] != width or arr.shape[0] == 0:
+    if arr is not None and arr.ndim == 2 and arr.shape[0] > 0 and arr.shape[1] != width:
+        # A well-formed table of the wrong width: say so without a second, JSON parse
+        # (which would hold ~32 bytes per number).
+        raise MotionFileError(
+            path_s, _json_row_line(raw.decode("utf-8", "replace"), 0),
+            f"frame 0: expected {width} numbers for character {char_path.name}, "
+            f"got {arr.shape[1]}",
+        )  # fmt: skip
+    if arr is None or arr.ndim != 2 or arr.shape[0] == 0:
         arr = _frames_via_json(path_s, raw, width, char_path.name)
 
     def line_of(k: int) -> int:

@@ -7,8 +7,6 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::in_pool;
-
 create_exception!(
     _core,
     BvhParseError,
@@ -24,7 +22,8 @@ create_exception!(
 /// `local_pos` (T, J, 3) or None. Raises `BvhParseError(message, line)`.
 #[pyfunction]
 fn parse_bvh<'py>(py: Python<'py>, data: &[u8]) -> PyResult<Bound<'py, PyDict>> {
-    let parsed = py.detach(|| in_pool(|| core_bvh::parse(data)));
+    // Watched: a Ctrl-C stops the frame parsing between tasks (KeyboardInterrupt here).
+    let parsed = crate::interrupt::watched(py, || core_bvh::parse(data))?;
     let b = parsed.map_err(|e| BvhParseError::new_err((e.message, e.line)))?;
     let (t, j) = (b.num_frames, b.num_joints());
     let d = PyDict::new(py);

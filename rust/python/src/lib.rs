@@ -125,6 +125,9 @@ pub(crate) fn dtype_error(name: &str) -> PyErr {
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    // Import NumPy's C API now, not lazily on a call's first array: a Ctrl-C handled during
+    // that lazy import would make rust-numpy panic instead of raising KeyboardInterrupt.
+    let _ = numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("RowError", m.py().get_type::<RowError>())?;
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;

@@ -200,9 +200,11 @@ pub(super) fn parse_frames(data: &[u8], lx: &Lexer<'_>, h: Header) -> Result<Bvh
 
     // Without channels no line has to exist per frame: bound what `Frames:` may ask for.
     // With channels the frame lines bound it (the file holds them); without, a tiny file
-    // could ask for gigabytes of identity rotations, so the bound is far lower.
+    // could ask for gigabytes of identity rotations, so the bound is far lower: 2^20 values
+    // (8 MiB, 262 144 frames of one joint). It was 2^24 (128 MiB from a 90-byte file) until
+    // the fuzzer's allocation limit caught it.
     const MAX_VALUES: usize = 1 << 34;
-    const MAX_VALUES_NO_CHANNELS: usize = 1 << 24;
+    const MAX_VALUES_NO_CHANNELS: usize = 1 << 20;
     let max_values = if plan.ncols == 0 {
         MAX_VALUES_NO_CHANNELS
     } else {
@@ -262,6 +264,10 @@ pub(super) fn parse_frames(data: &[u8], lx: &Lexer<'_>, h: Header) -> Result<Bvh
         }
     }
     let run = |(f0, n, q, r, l): (usize, usize, &mut [f64], &mut [f64], &mut [f64])| {
+        if crate::interrupt::requested() {
+            // Ctrl-C (the binding raised the stop flag): the caller raises KeyboardInterrupt.
+            return Err(ParseError::new(0, "interrupted"));
+        }
         let mut vals = vec![0.0f64; plan.ncols];
         for i in 0..n {
             if !no_channels {

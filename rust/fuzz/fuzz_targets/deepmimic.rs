@@ -1,0 +1,6 @@
+#![no_main]
+//! cargo-fuzz target `deepmimic`: see `src/harness.rs` for what it checks.
+
+libfuzzer_sys::fuzz_target!(|data: &[u8]| {
+    dirinv_fuzz::harness::deepmimic(data);
+});
