@@ -1,7 +1,8 @@
 """Ctrl-C inside long calls: a SIGINT in the middle of a big canonicalization, a grid or an
-exact search, or a big BVH parse raises KeyboardInterrupt promptly (checked in a subprocess; the delay is from
-the parent's ``send_signal`` to the child's ``except KeyboardInterrupt``, on the wall clock
-both share: a handler's own timestamp would only say when Python got control back)."""
+exact search, or a big BVH parse raises KeyboardInterrupt promptly (checked in a
+subprocess; the delay is from the parent's ``send_signal`` to the child's
+``except KeyboardInterrupt``, on the wall clock both share: a handler's own timestamp would
+only say when Python got control back)."""
 
 import json
 import os

@@ -127,7 +127,8 @@ where
     // Rows the core must accept: finite, and (for quaternions) not all zero. With
     // `OnInvalid::Nan` a call succeeds on the others too, writing NaN rows for them.
     let finite = q.iter().chain(v).all(|&x| Into::<f64>::into(x).is_finite())
-        && q.chunks(4).all(|r| r.iter().any(|&x| Into::<f64>::into(x) != 0.0));
+        && q.chunks(4)
+            .all(|r| r.iter().any(|&x| Into::<f64>::into(x) != 0.0));
     let mut o = vec![zero; fit(n)];
     let r = yaw::yaw_angle(q, dir, conv, &mut o);
     check_finite(r.is_ok() && finite, &o);
