@@ -11,7 +11,7 @@ DIST ?= dist
 # The real motion capture the tests read; by default ../shared beside the repository.
 DIRINV_SHARED ?= $(abspath $(CURDIR)/../shared)
 
-.PHONY: help build-dev test test-rust lint fmt typecheck bench wheel sdist test-wheel test-sdist
+.PHONY: help build-dev test test-rust lint fmt typecheck bench fuzz wheel sdist test-wheel test-sdist
 
 help: ## list the verbs
 	@grep -E '^[a-z][a-z-]*:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
@@ -40,8 +40,11 @@ typecheck: ## mypy --strict on the package, and the _core.pyi stub against the c
 	$(PYTHON) -m mypy.stubtest dirinv._core || status=1
 	exit $$status
 
-bench: ## the full benchmark harness (about 2 minutes)
+bench: ## the full benchmark harness (about 5 minutes)
 	$(PYTHON) benches/bench.py
+
+fuzz: ## every cargo-fuzz target for FUZZ_SECONDS (default 50) each; installs cargo-fuzz if missing
+	bash rust/fuzz/run.sh
 
 wheel: ## release wheel into dist/ (old dirinv wheels there are removed first)
 	rm -f $(DIST)/dirinv-*.whl
