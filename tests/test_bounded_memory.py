@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import json
+import os
 import subprocess
 import sys
 import time
@@ -18,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from helpers import REPO
 
 import dirinv
 from dirinv.io.deepmimic import read_deepmimic
@@ -54,7 +54,8 @@ def _max_rss_kb(code: str) -> int:
     prog = "\n".join(
         [
             "import resource, sys",
-            f"sys.path.insert(0, {str(REPO / 'python')!r})",
+            # the same dirinv as this process (a source tree, or an installed wheel)
+            f"sys.path.insert(0, {os.path.dirname(os.path.dirname(dirinv.__file__))!r})",
             "import dirinv",
             code,
             "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)",
