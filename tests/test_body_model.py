@@ -167,7 +167,7 @@ def _smplx_model(path, J, dtype):
 
 
 def _smplx_joints(model, poses, trans, betas, J):
-    import torch
+    torch = pytest.importorskip("torch", reason="pip install 'dirinv[smplx]' (smplx, torch)")
 
     dt = model.shapedirs.dtype
     P = torch.tensor(poses, dtype=dt)
@@ -196,7 +196,7 @@ def test_joints_equal_smplx(models, J, dtype):
 
     smplx's Rodrigues adds 1e-8 to every rotation vector before taking its norm, a bias of
     about 1e-8 rad per joint: float64 agrees to 1e-7 here, exactly in the next test."""
-    import torch
+    torch = pytest.importorskip("torch", reason="pip install 'dirinv[smplx]' (smplx, torch)")
 
     model = _smplx_model(models[J], J, getattr(torch, dtype))
     rng = np.random.default_rng(J)
@@ -214,9 +214,8 @@ def test_joints_equal_smplx(models, J, dtype):
 @pytest.mark.parametrize("J", [52, 55])
 def test_joints_equal_smplx_lbs_exactly_in_float64(models, J):
     """smplx's lbs on the same rotation matrices (no Rodrigues epsilon): 1e-9."""
-    import torch
+    torch = pytest.importorskip("torch", reason="pip install 'dirinv[smplx]' (smplx, torch)")
 
-    pytest.importorskip("torch", reason="pip install 'dirinv[smplx]' (smplx, torch)")
     smplx = pytest.importorskip("smplx")
     model = _smplx_model(models[J], J, torch.float64)
     rng = np.random.default_rng(7)

@@ -148,15 +148,16 @@ def test_import_dirinv_loads_no_torch():
 
 def test_no_public_module_is_shadowed_by_a_function():
     import importlib
-    import importlib.util
     import types
 
     for name, _ in _modules():
         if name.startswith("_") or name in ("__init__", "__main__") or "." in name:
             continue
-        needs = {"torch": "torch", "dask": "distributed"}.get(name)
-        if needs is not None and importlib.util.find_spec(needs) is None:
-            continue  # an optional module whose dependency is not installed here
-        mod = importlib.import_module(f"dirinv.{name}")
+        try:
+            mod = importlib.import_module(f"dirinv.{name}")
+        except ImportError:
+            if name in ("torch", "dask"):
+                continue  # an optional module whose dependency is not installed here
+            raise
         attr = getattr(dirinv, name, mod)
         assert isinstance(attr, types.ModuleType), f"dirinv.{name} is shadowed by {attr!r}"
