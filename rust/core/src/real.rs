@@ -52,10 +52,26 @@ pub trait Real:
     fn quat_parts(q: Self::Quat) -> [Self; 4];
     /// Rotates `v` by the unit quaternion `q` (glam's `mul_vec3`).
     fn rotate(q: Self::Quat, v: [Self; 3]) -> [Self; 3];
+    /// `xs` as the concrete type it is (for kernels written per type, such as SIMD).
+    fn lanes(xs: &[Self]) -> Lanes<'_>;
+    /// `xs` as the concrete type it is, mutably.
+    fn lanes_mut(xs: &mut [Self]) -> LanesMut<'_>;
+}
+
+/// A slice of a [`Real`] as its concrete type.
+pub enum Lanes<'a> {
+    F32(&'a [f32]),
+    F64(&'a [f64]),
+}
+
+/// A mutable slice of a [`Real`] as its concrete type.
+pub enum LanesMut<'a> {
+    F32(&'a mut [f32]),
+    F64(&'a mut [f64]),
 }
 
 macro_rules! impl_real {
-    ($t:ty, $quat:ty, $vec:ty, $bits:ty, $exp:expr, $mant_bits:expr) => {
+    ($t:ty, $quat:ty, $vec:ty, $bits:ty, $exp:expr, $mant_bits:expr, $lanes:ident) => {
         impl Real for $t {
             type Quat = $quat;
             const ZERO: Self = 0.0;
@@ -104,6 +120,14 @@ macro_rules! impl_real {
                 let r = q.mul_vec3(<$vec>::new(v[0], v[1], v[2]));
                 [r.x, r.y, r.z]
             }
+            #[inline(always)]
+            fn lanes(xs: &[Self]) -> Lanes<'_> {
+                Lanes::$lanes(xs)
+            }
+            #[inline(always)]
+            fn lanes_mut(xs: &mut [Self]) -> LanesMut<'_> {
+                LanesMut::$lanes(xs)
+            }
         }
     };
 }
@@ -114,6 +138,7 @@ impl_real!(
     glam::DVec3,
     u64,
     0x7ff0_0000_0000_0000,
-    52
+    52,
+    F64
 );
-impl_real!(f32, glam::Quat, glam::Vec3, u32, 0x7f80_0000, 23);
+impl_real!(f32, glam::Quat, glam::Vec3, u32, 0x7f80_0000, 23, F32);

@@ -8,6 +8,8 @@ use super::rows::{
     fill_nan, first_bad_frame, frame_error, load, nan_bad_vectors, read_parts, store, write_parts,
 };
 use super::scalar::{yaw_cs, yaw_quat_of, yaw_rotate, BLOCK};
+#[cfg(target_arch = "x86_64")]
+use super::simd::rotate_rows;
 use super::stream::{stream_copy, stream_fence, STREAM_BYTES};
 use crate::error::Result;
 use crate::par::{for_row_chunks, for_row_chunks2};
@@ -213,9 +215,15 @@ fn slow_block<T: Real>(
     None
 }
 
+/// A fused vector pass for one block (see [`super::simd::rotate_rows`]): `Some(true)` if it
+/// rotated every row and every input was finite, `Some(false)` if some input was not
+/// finite, `None` if it has no path for `T`.
+type RowsFn<'a, T> = &'a dyn Fn(&[T], usize, usize, &[T], &[T], &mut [T], bool) -> Option<bool>;
+
 /// The fused yaw kernel on one chunk of frames `r0..r0 + rows`: for each block of frames,
 /// the yaws (and, with `oq`, the canonical quaternions) first, then the `k` vectors of each
-/// frame rotated by them into `ov`. `Z` and `SF` fix the conventions at compile time.
+/// frame rotated by them into `ov`, by `fused` where given (one pass that also checks the
+/// inputs) or else by the portable rows. `Z` and `SF` fix the conventions at compile time.
 /// Returns the first unusable frame, or with `nan` writes NaN for it (through `slow_block`,
 /// so the policy costs nothing on blocks that pass the checks).
 #[allow(clippy::too_many_arguments)]
@@ -231,11 +239,13 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
     ov: &mut [T],
     stream: bool,
     nan: bool,
+    fused: Option<RowsFn<'_, T>>,
 ) -> Option<usize> {
     let stride = 3 * k;
     let mut b = Block::<T>::new();
-    // With `stream`, each block's vectors are rotated into this L1-sized scratch and then
-    // copied out with non-temporal stores (no read-for-ownership of the output lines).
+    // With `stream` and no fused pass, each block's vectors are rotated into this L1-sized
+    // scratch and then copied out with non-temporal stores (no read-for-ownership of the
+    // output lines).
     let mut scratch = if stream {
         vec![T::ZERO; BLOCK * stride]
     } else {
@@ -245,11 +255,15 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         let n = BLOCK.min(rows - b0);
         let (first, last) = (r0 + b0, r0 + b0 + n);
         let vblk = &vecs[stride * first..stride * last];
-        let special = !T::none_special(vblk);
-        if special || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
-            let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
+        // The fused pass checks the vectors as it goes; the portable one checks first.
+        let special = fused.is_none() && !T::none_special(vblk);
+        let slow = |oq: Option<&mut [T]>, ov: &mut [T]| {
+            let oq_blk = oq.map(|o| &mut o[4 * b0..4 * (b0 + n)]);
             let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
-            let bad = slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan);
+            slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan)
+        };
+        if special || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
+            let bad = slow(oq.as_deref_mut(), ov);
             if bad.is_some() {
                 return bad;
             }
@@ -265,7 +279,33 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
             continue;
         }
         let oblk = &mut ov[stride * b0..stride * (b0 + n)];
-        let target = if stream {
+        if let Some(rows_fn) = fused {
+            match rows_fn(vecs, stride * first, k, &b.c[..n], &b.s[..n], oblk, stream) {
+                Some(true) => continue,
+                Some(false) => {
+                    if stream {
+                        // The redo's plain stores land after the streamed ones.
+                        stream_fence();
+                    }
+                    let bad = slow(oq.as_deref_mut(), ov);
+                    if bad.is_some() {
+                        return bad;
+                    }
+                    continue;
+                }
+                None => {
+                    if !T::none_special(vblk) {
+                        let bad = slow(oq.as_deref_mut(), ov);
+                        if bad.is_some() {
+                            return bad;
+                        }
+                        continue;
+                    }
+                }
+            }
+        }
+        let oblk = &mut ov[stride * b0..stride * (b0 + n)];
+        let target = if stream && fused.is_none() {
             &mut scratch[..stride * n]
         } else {
             &mut *oblk
@@ -277,7 +317,7 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         {
             yaw_rotate_row::<T, Z>(c, s, vrow, orow);
         }
-        if stream {
+        if stream && fused.is_none() {
             stream_copy(&scratch[..stride * n], oblk);
         }
     }
@@ -297,11 +337,12 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
     let stride = 3 * k;
     let work = 8 + 2 * stride;
     let wide = wide_simd();
-    // Streaming pays for f64, where the kernel is memory-bound (about 10% faster at 1e6
-    // frames here); the extra pass through the scratch costs f32, which is nearer its
-    // compute limit, about as much as it saves (benches/bench.py, rust/core/benches).
+    // Streaming pays where the kernel is memory-bound: every type on the fused AVX2 pass,
+    // which streams from registers; f64 on the portable pass, whose extra trip through the
+    // scratch costs f32, nearer its compute limit there, about as much as it saves
+    // (benches/bench.py, rust/core/benches).
     let stream = cfg!(target_arch = "x86_64")
-        && core::mem::size_of::<T>() == 8
+        && (wide || core::mem::size_of::<T>() == 8)
         && core::mem::size_of_val(ov) >= STREAM_BYTES;
     let chunk = |r0: usize, rows: usize, oq: Option<&mut [T]>, ov: &mut [T]| {
         #[cfg(target_arch = "x86_64")]
@@ -311,10 +352,11 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
                 yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
             }
         } else {
-            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan, None)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let bad = yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan);
+        let bad =
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan, None);
         if stream {
             stream_fence();
         }
@@ -348,7 +390,8 @@ fn wide_simd() -> bool {
     }
 }
 
-/// [`yaw_frames_chunk`] compiled for AVX2 (8 f32 / 4 f64 lanes).
+/// [`yaw_frames_chunk`] compiled for AVX2 (8 f32 / 4 f64 lanes), with the fused vector
+/// pass of [`rotate_rows`].
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -367,7 +410,23 @@ unsafe fn yaw_frames_chunk_avx2<T: Real, const Z: bool, const SF: bool>(
     stream: bool,
     nan: bool,
 ) -> Option<usize> {
-    yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
+    let fused = |v: &[T], v0: usize, k: usize, c: &[T], s: &[T], o: &mut [T], st: bool| {
+        // SAFETY: this function's caller guarantees AVX2.
+        unsafe { rotate_rows::<T, Z>(v, v0, k, c, s, o, st) }
+    };
+    yaw_frames_chunk::<T, Z, SF>(
+        quat,
+        vecs,
+        k,
+        d,
+        r0,
+        rows,
+        oq,
+        ov,
+        stream,
+        nan,
+        Some(&fused),
+    )
 }
 
 /// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).

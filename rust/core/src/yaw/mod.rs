@@ -17,6 +17,7 @@ mod block;
 mod conventions;
 mod rows;
 mod scalar;
+mod simd;
 mod stream;
 
 pub use conventions::{Conventions, Direction, OnInvalid, Up};
@@ -253,3 +254,5 @@ pub fn canonicalize_with_vectors<T: Real>(
 mod tests;
 #[cfg(test)]
 mod tests_invalid;
+#[cfg(test)]
+mod tests_simd;

@@ -160,7 +160,7 @@ fn invariance_under_world_yaw() {
 }
 
 /// Pseudo-random test data without extra dependencies.
-fn noise(n: usize, seed: u64) -> Vec<f64> {
+pub(super) fn noise(n: usize, seed: u64) -> Vec<f64> {
     let mut state = seed | 1;
     (0..n)
         .map(|_| {
