@@ -450,9 +450,25 @@ def test_no_panic_in_the_compiled_layer():
 
 
 def test_compiled_layer_aliasing_is_an_error():
+    """The core never sees overlapping buffers: the binding names the pair and writes
+    nothing (the public functions copy such an input, or refuse overlapping outputs)."""
     buf = np.tile(np.array(IDENT), 3)
-    with pytest.raises(ValueError, match="cannot use `out`: The given array is already borrowed"):
+    with pytest.raises(_core.OverlapError) as info:
         _core.canonicalize(buf, [1.0, 0.0, 0.0], "y", False, buf)
+    assert info.value.args == ("`out` and `quat` overlap in memory", "out", "quat")
+    assert isinstance(info.value, ValueError)
+    both = np.tile(np.array(IDENT), 8)  # partial overlap, by one value, and out with out
+    before = both.copy()
+    with pytest.raises(_core.OverlapError) as info:
+        _core.rotate(both[:4], both[8:11], 1, False, both[10:13])
+    assert info.value.args[1:] == ("out", "vectors")
+    with pytest.raises(_core.OverlapError) as info:
+        _core.canonicalize_with_vectors(
+            both[:4], both[4:7], 1, [1.0, 0.0, 0.0], "y", False, both[16:20], both[19:22]
+        )
+    assert info.value.args[1:] == ("out_quat", "out_vectors")
+    assert np.array_equal(both, before)
+    _core.rotate(both[:4], both[4:7], 1, False, both[7:10])  # adjacent: apart
 
 
 def test_row_error_carries_its_fields():

@@ -1,10 +1,11 @@
 """Batch plumbing shared by every NumPy entry point: inputs, outputs, errors, broadcasting.
 
 Inputs become float32/float64 arrays of shape (..., last) (:func:`floats`); outputs are
-checked or allocated (:func:`check_out`) and kept apart from inputs (:func:`apart`), since
-the core borrows them separately; a core ``RowError`` about a flat row is rewritten as an
-index into the caller's own array (:func:`raise_row_error`, :class:`Rows`), through any
-broadcasting (:func:`frames_inputs` plans how (..., 4) quaternions meet (..., 3) vectors).
+checked or allocated (:func:`check_out`) and kept apart from inputs (:func:`apart`, or
+:func:`run`, which lets the binding find an overlap), since the core borrows them
+separately; a core ``RowError`` about a flat row is rewritten as an index into the caller's
+own array (:func:`raise_row_error`, :class:`Rows`), through any broadcasting
+(:func:`frames_inputs` plans how (..., 4) quaternions meet (..., 3) vectors).
 """
 
 from __future__ import annotations
@@ -19,13 +20,14 @@ from . import _core
 from ._conventions import float_array
 
 Shape = Tuple[int, ...]
-_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+_F32, _F64 = np.dtype(np.float32), np.dtype(np.float64)
 
 
 def floats(x: Any, name: str, last: int) -> np.ndarray:
     """:func:`float_array` with a fast path for float32/float64 arrays of the right shape."""
-    if type(x) is np.ndarray and x.dtype in _FLOATS and x.ndim and x.shape[-1] == last:
-        if x.flags.aligned:
+    if type(x) is np.ndarray and x.ndim and x.shape[-1] == last:
+        dt = x.dtype  # `is`: the native dtypes are singletons; others take the general path
+        if (dt is _F64 or dt is _F32) and x.flags.aligned:
             return x
     return float_array(x, name, last)
 
@@ -46,6 +48,26 @@ def check_out(out: Any, shape: Tuple[int, ...], dtype: np.dtype, name: str = "ou
     if not out.flags.c_contiguous or not out.flags.writeable:
         raise ValueError(f"`{name}` must be a writeable C-contiguous array.")
     return out
+
+
+def run(
+    fn: Any,
+    ins: Tuple[np.ndarray, ...],
+    mid: Tuple[Any, ...],
+    outs: Tuple[np.ndarray, ...],
+    policy: str,
+) -> None:
+    """``fn(*ins, *mid, *outs, policy)``: a core batch call on C-contiguous buffers (of any
+    shape, read flat). The binding refuses buffers that overlap before it writes anything
+    (``_core.OverlapError``): an input overlapping an output (``out=`` an input, in place)
+    is then copied and the call made again, overlapping outputs are a ``ValueError``. This
+    costs nothing when nothing overlaps, unlike a ``np.may_share_memory`` per pair."""
+    try:
+        fn(*ins, *mid, *outs, policy)
+    except _core.OverlapError as e:
+        if e.args[2].startswith("out"):
+            raise ValueError("`out[0]` and `out[1]` must not overlap.") from None
+        fn(*(apart(a, *outs) for a in ins), *mid, *outs, policy)
 
 
 def apart(arr: np.ndarray, *outs: np.ndarray) -> np.ndarray:
@@ -140,8 +162,9 @@ def frames_inputs(
     qb, vb = q.shape[:-1], v.shape[:-1]
     if len(qb) >= 2 and qb[-1] == 1 and qb[:-1] == vb[:-1]:
         # Fast path of the common case, quat (..., T, 1, 4) with vectors (..., T, J, 3): the
-        # plan below gives prefix (..., T) and k = J for it.
-        qq = np.ascontiguousarray(q.reshape(qb[:-1] + (4,)), dtype=dtype)
+        # plan below gives prefix (..., T) and k = J for it (the core reads quat flat, the
+        # same as (..., T, 4)).
+        qq = np.ascontiguousarray(q, dtype=dtype)
         vv = np.ascontiguousarray(v, dtype=dtype)
         return qq, vv, vb[-1], vb, qb[:-1]
     full, qpad, split = frames_plan(qb, vb)

@@ -1,7 +1,8 @@
 """Type stubs of ``dirinv._core``, the compiled PyO3 layer over the Rust core.
 
-These are the low-level entry points: every buffer is a flat (1-D), C-contiguous NumPy array
-of float32 or float64, all of one dtype per call, and results are written into ``out``. The
+These are the low-level entry points: every buffer is a C-contiguous NumPy array of float32
+or float64, all of one dtype per call (the batch kernels read any shape flat, the others take
+1-D arrays), and results are written into ``out``. The
 public, validated NumPy API is :mod:`dirinv._api` (re-exported by :mod:`dirinv`); call these
 directly only with buffers prepared the same way.
 
@@ -13,7 +14,9 @@ Errors: a bad row raises :class:`RowError` (a ``ValueError``) with
 ``args == (message, argument, flat_row, problem)``, ``problem`` being ``"zero norm"`` or
 ``"not finite"`` -- unless ``on_invalid="nan"``, which writes NaN for that row (a bad
 quaternion: all of its frame's outputs; a non-finite vector: that vector) and goes on; bad
-lengths or directions raise ``ValueError``; buffers of another dtype raise ``TypeError``.
+lengths or directions raise ``ValueError``; buffers of another dtype raise ``TypeError``;
+an output overlapping another output or an input raises :class:`OverlapError` before
+anything is written (the core borrows every buffer separately).
 
 Interrupts: the batch kernels run in chunks of about 16 M values and check for signals
 between chunks; ``search_clips`` is watched every 10 ms. A Ctrl-C raises
@@ -29,6 +32,7 @@ import numpy.typing as npt
 __all__ = [
     "__version__",
     "RowError",
+    "OverlapError",
     "set_num_threads",
     "get_num_threads",
     "yaw_angle",
@@ -59,6 +63,12 @@ class RowError(ValueError):
     """A row of an input batch is unusable. args: (message, argument, flat row, problem)."""
 
     args: Tuple[str, str, int, str]
+
+class OverlapError(ValueError):
+    """Two buffers of a batch call overlap in memory (the call writes nothing). args:
+    (message, output, other buffer): an output, then another output or an input."""
+
+    args: Tuple[str, str, str]
 
 def set_num_threads(n: int) -> None:
     """Sets the number of worker threads dirinv uses; 0 restores the default."""

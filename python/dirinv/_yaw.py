@@ -23,22 +23,22 @@ including empty ones; batch shapes broadcast as in NumPy where two arrays meet.
 """
 from __future__ import annotations
 
-from typing import Any, Optional, Tuple
+from typing import Any, Dict, Optional, Tuple
 
 import numpy as np
 
 from . import _core
 from ._batch import (
-    apart,
     check_out,
     floats,
     frames_inputs,
     padded,
     raise_row_error,
+    run,
     scalar_or_array,
 )
-from ._conventions import ON_INVALID, parse_choice, result_dtype
-from ._direction import resolve_direction
+from ._conventions import ON_INVALID, Vector3, parse_choice, result_dtype
+from ._direction import KEYWORDS, resolve_direction
 from .motion import quat_source
 
 __all__ = [
@@ -51,14 +51,34 @@ __all__ = [
 ]
 
 
+#: The parsed conventions of calls on arrays, by the exact values given:
+#: (direction, up, scalar_first, on_invalid) -> (unit direction, up, scalar_first, policy).
+#: Only root-axis names are kept (a search depends on its clip), only str/None/bool values
+#: (``1 == True``, but ``scalar_first=1.0`` is an error), and at most _MAX_PARSED spellings.
+_PARSED: Dict[Tuple[str, Optional[str], bool, str], Tuple[Vector3, str, bool, str]] = {}
+_MAX_PARSED = 64
+
+
 def _setup(quat: Any, direction: Any, up: Any, scalar_first: Any,
            on_invalid: Any) -> Tuple[np.ndarray, Any, str, bool, Any, str]:
     """The quaternions, the resolved direction, the conventions and the policy of a call."""
+    key = None
+    if (type(direction) is str and type(scalar_first) is bool and type(on_invalid) is str
+            and (up is None or type(up) is str)):
+        key = (direction, up, scalar_first, on_invalid)
+        if type(quat) is np.ndarray:
+            hit = _PARSED.get(key)
+            if hit is not None:  # the conventions parsed before: only the array is checked
+                return floats(quat, "quat", 4), hit[0], hit[1], hit[2], None, hit[3]
     policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
     q, up, sf, motion = quat_source(quat, up, scalar_first)
     clip = motion if motion is not None else q
     invalid = "skip" if policy == "nan" else "raise"
     d = resolve_direction(direction, clip, up=up, scalar_first=sf, invalid=invalid)
+    if key is not None and motion is None and direction.strip().lower() not in KEYWORDS:
+        if len(_PARSED) >= _MAX_PARSED:
+            _PARSED.clear()
+        _PARSED[key] = (d, up, sf, policy)
     return q, d, up, sf, motion, policy
 
 
@@ -66,13 +86,10 @@ def _rows_call(fn: Any, quat: Any, direction: Any, up: Any, scalar_first: Any, w
                out: Any, on_invalid: Any) -> Any:
     q, d, up, sf, _, policy = _setup(quat, direction, up, scalar_first, on_invalid)
     batch = q.shape[:-1]
-    shape = batch + ((width,) if width else ())
+    shape = q.shape if width == 4 else batch + ((width,) if width else ())
     res = check_out(out, shape, q.dtype)
-    qc = np.ascontiguousarray(q)
-    if out is not None:  # a fresh output shares memory with nothing
-        qc = apart(qc, res)
     try:
-        fn(qc.reshape(-1), d, up, sf, res.reshape(-1), policy)
+        run(fn, (np.ascontiguousarray(q),), (d, up, sf), (res,), policy)
     except _core.RowError as e:
         raise_row_error(e, {"quat": (batch, batch)})
     return scalar_or_array(res, out)
@@ -293,11 +310,9 @@ def to_invariant(
     v = floats(vectors, "vectors", 3)
     dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
     qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
-    res = check_out(out, full + (3,), dtype)
-    if out is not None:  # a fresh output shares memory with nothing
-        qq, vv = apart(qq, res), apart(vv, res)
+    res = check_out(out, vv.shape, dtype)  # full + (3,)
     try:
-        _core.to_invariant(qq.reshape(-1), vv.reshape(-1), k, d, up, sf, res.reshape(-1), policy)
+        run(_core.to_invariant, (qq, vv), (k, d, up, sf), (res,), policy)
     except _core.RowError as e:
         raise_row_error(
             e, {"quat": (padded(prefix, full), q.shape[:-1]), "vectors": (full, v.shape[:-1])}
@@ -354,24 +369,17 @@ def canonicalize_with_vectors(
     dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
     k = v.shape[-2]
     if out is None:
-        oq = np.empty(batch + (4,), dtype)
+        oq = np.empty(q.shape, dtype)
         ov = np.empty(v.shape, dtype)
     else:
         if not isinstance(out, tuple) or len(out) != 2:
             raise TypeError("`out` must be a tuple (quat_out, vectors_out).")
-        oq = check_out(out[0], batch + (4,), dtype, "out[0]")
+        oq = check_out(out[0], q.shape, dtype, "out[0]")
         ov = check_out(out[1], v.shape, dtype, "out[1]")
-        if np.may_share_memory(oq, ov):
-            raise ValueError("`out[0]` and `out[1]` must not overlap.")
     qc = np.ascontiguousarray(q, dtype=dtype)
     vc = np.ascontiguousarray(v, dtype=dtype)
-    if out is not None:  # fresh outputs share memory with nothing
-        qc, vc = apart(qc, oq, ov), apart(vc, oq, ov)
-    try:
-        _core.canonicalize_with_vectors(
-            qc.reshape(-1), vc.reshape(-1), k, d, up, sf, oq.reshape(-1), ov.reshape(-1),
-            policy,
-        )
+    try:  # run() raises the ValueError of overlapping outputs before anything is written
+        run(_core.canonicalize_with_vectors, (qc, vc), (k, d, up, sf), (oq, ov), policy)
     except _core.RowError as e:
         raise_row_error(e, {"quat": (batch, batch), "vectors": (v.shape[:-1], v.shape[:-1])})
     return oq, ov

@@ -1,7 +1,8 @@
 //! `dirinv._core`: the thin PyO3 layer over `dirinv-core`.
 //!
 //! The Python package (`python/dirinv`) checks shapes, broadcasts and allocates; this crate
-//! receives flat, C-contiguous `float32`/`float64` buffers, releases the GIL around every
+//! receives C-contiguous `float32`/`float64` buffers (any shape, read flat), refuses
+//! overlapping ones ([`OverlapError`]), releases the GIL around every
 //! batch call (`py.detach`), runs the core inside dirinv's rayon pool and maps the core's
 //! one error enum to Python exceptions in one place ([`CoreError`]).
 
@@ -23,6 +24,14 @@ create_exception!(
     RowError,
     PyValueError,
     "A row of an input batch is unusable. args: (message, argument, flat row, problem)."
+);
+
+create_exception!(
+    _core,
+    OverlapError,
+    PyValueError,
+    "Two buffers of a batch call overlap in memory (the call writes nothing). args: \
+     (message, output, other buffer): an output, then another output or an input."
 );
 
 /// Wraps a core error so it converts into a Python exception with `?`.
@@ -119,7 +128,7 @@ pub(crate) fn parse_on_invalid(on_invalid: &str) -> PyResult<dirinv_core::OnInva
 /// The error for buffers that are neither float32 nor float64.
 pub(crate) fn dtype_error(name: &str) -> PyErr {
     PyTypeError::new_err(format!(
-        "`{name}` must be a C-contiguous 1-D float32 or float64 array of the same dtype as the others"
+        "`{name}` must be a C-contiguous float32 or float64 array of the same dtype as the others"
     ))
 }
 
@@ -130,6 +139,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let _ = numpy::PyArray1::<f64>::zeros(m.py(), 0, false);
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("RowError", m.py().get_type::<RowError>())?;
+    m.add("OverlapError", m.py().get_type::<OverlapError>())?;
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
     yaw::register(m)?;

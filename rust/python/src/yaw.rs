@@ -1,34 +1,81 @@
-//! Bindings of `dirinv_core::yaw`: every function takes flat buffers and writes into `out`.
+//! Bindings of `dirinv_core::yaw`: every function takes C-contiguous buffers (of any shape,
+//! read flat) and writes into `out`.
 
 use dirinv_core::yaw as core_yaw;
 use dirinv_core::{Conventions, Direction};
-use numpy::{Element, PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadwriteArray1};
+use numpy::{
+    AsSliceError, Element, PyArrayDyn, PyArrayMethods, PyReadonlyArrayDyn, PyReadwriteArrayDyn,
+    PyUntypedArrayMethods,
+};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::pybacked::PyBackedStr;
 
 use crate::interrupt::{chunked, shift_rows};
-use crate::{dtype_error, in_pool, parse_on_invalid, parse_up, CoreError};
+use crate::{dtype_error, in_pool, parse_on_invalid, parse_up, CoreError, OverlapError};
 
-/// Borrows `a` (a 1-D array of `T`) for reading. rust-numpy's `extract` panics when the
-/// array is already borrowed for writing (`out` aliasing an input, or a concurrent call
-/// writing into it with the GIL released); this is a `ValueError` instead.
-fn read<'py, T: Element>(a: &Bound<'py, PyAny>, name: &str) -> PyResult<PyReadonlyArray1<'py, T>> {
-    a.cast::<PyArray1<T>>()
-        .map_err(|_| dtype_error(name))?
-        .try_readonly()
-        .map_err(|e| borrow_error(name, e))
+/// `a` as a C-contiguous array of `T` (any shape: the kernels read it flat).
+fn array<'a, 'py, T: Element>(
+    a: &'a Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<&'a Bound<'py, PyArrayDyn<T>>> {
+    let arr = a.cast::<PyArrayDyn<T>>().map_err(|_| dtype_error(name))?;
+    if arr.is_c_contiguous() {
+        Ok(arr)
+    } else {
+        Err(AsSliceError.into())
+    }
+}
+
+/// The bytes `a`'s elements occupy: `[start, end)`, empty for an empty array.
+fn span<T: Element>(a: &Bound<'_, PyArrayDyn<T>>) -> (usize, usize) {
+    let start = a.data() as usize;
+    (
+        start,
+        start.saturating_add(a.len().saturating_mul(std::mem::size_of::<T>())),
+    )
+}
+
+/// `OverlapError` naming the first two named buffers whose memory overlaps: outputs with
+/// each other first, then inputs with outputs (the caller copies such an input and calls
+/// again, which is how `out=` an input works). The kernels borrow every buffer separately.
+fn disjoint<T: Element>(
+    outs: &[(&str, &Bound<'_, PyArrayDyn<T>>)],
+    ins: &[(&str, &Bound<'_, PyArrayDyn<T>>)],
+) -> PyResult<()> {
+    let overlap =
+        |a: (usize, usize), b: (usize, usize)| a.0 < a.1 && b.0 < b.1 && a.0 < b.1 && b.0 < a.1;
+    for (i, &(oname, o)) in outs.iter().enumerate() {
+        for &(other, p) in outs[i + 1..].iter().chain(ins) {
+            if overlap(span(o), span(p)) {
+                let msg = format!("`{oname}` and `{other}` overlap in memory");
+                return Err(OverlapError::new_err((
+                    msg,
+                    oname.to_string(),
+                    other.to_string(),
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Borrows `a` for reading. rust-numpy's `extract` panics when the array is already
+/// borrowed for writing (an input in use by a concurrent call writing into it with the GIL
+/// released); this is a `ValueError` instead.
+fn read<'py, T: Element>(
+    a: &Bound<'py, PyArrayDyn<T>>,
+    name: &str,
+) -> PyResult<PyReadonlyArrayDyn<'py, T>> {
+    a.try_readonly().map_err(|e| borrow_error(name, e))
 }
 
 /// Borrows `a` for writing; an error (not a panic) if it is read-only or in use.
 fn write<'py, T: Element>(
-    a: &Bound<'py, PyAny>,
+    a: &Bound<'py, PyArrayDyn<T>>,
     name: &str,
-) -> PyResult<PyReadwriteArray1<'py, T>> {
-    a.cast::<PyArray1<T>>()
-        .map_err(|_| dtype_error(name))?
-        .try_readwrite()
-        .map_err(|e| borrow_error(name, e))
+) -> PyResult<PyReadwriteArrayDyn<'py, T>> {
+    a.try_readwrite().map_err(|e| borrow_error(name, e))
 }
 
 fn borrow_error(name: &str, e: numpy::BorrowError) -> PyErr {
@@ -40,10 +87,10 @@ fn borrow_error(name: &str, e: numpy::BorrowError) -> PyErr {
 /// Runs `$body` with `$T` bound to the float type of the array `$probe` (f64 or f32).
 macro_rules! with_float {
     ($probe:expr, $name:literal, $T:ident => $body:block) => {{
-        if $probe.cast::<PyArray1<f64>>().is_ok() {
+        if $probe.cast::<PyArrayDyn<f64>>().is_ok() {
             type $T = f64;
             $body
-        } else if $probe.cast::<PyArray1<f32>>().is_ok() {
+        } else if $probe.cast::<PyArrayDyn<f32>>().is_ok() {
             type $T = f32;
             $body
         } else {
@@ -92,8 +139,9 @@ macro_rules! rows_binding {
             let conv = conventions(&up, scalar_first, on_invalid)?;
             let dir = self::direction(direction, conv)?;
             with_float!(quat, "quat", T => {
-                let q: PyReadonlyArray1<T> = read(quat, "quat")?;
-                let mut o: PyReadwriteArray1<T> = write(out, "out")?;
+                let (qa, oa) = (array::<T>(quat, "quat")?, array::<T>(out, "out")?);
+                disjoint(&[("out", oa)], &[("quat", qa)])?;
+                let (q, mut o) = (read(qa, "quat")?, write(oa, "out")?);
                 let (qs, os) = (q.as_slice()?, o.as_slice_mut()?);
                 let ostride: usize = $ostride;
                 match frames_of(&[(qs.len(), 4), (os.len(), ostride)]) {
@@ -126,9 +174,9 @@ fn multiply(
 ) -> PyResult<()> {
     let policy = parse_on_invalid(on_invalid)?;
     with_float!(a, "a", T => {
-        let a: PyReadonlyArray1<T> = read(a, "a")?;
-        let b: PyReadonlyArray1<T> = read(b, "b")?;
-        let mut o: PyReadwriteArray1<T> = write(out, "out")?;
+        let (aa, ba, oa) = (array::<T>(a, "a")?, array::<T>(b, "b")?, array::<T>(out, "out")?);
+        disjoint(&[("out", oa)], &[("a", aa), ("b", ba)])?;
+        let (a, b, mut o) = (read(aa, "a")?, read(ba, "b")?, write(oa, "out")?);
         let (as_, bs, os) = (a.as_slice()?, b.as_slice()?, o.as_slice_mut()?);
         match frames_of(&[(as_.len(), 4), (bs.len(), 4), (os.len(), 4)]) {
             Some(n) => chunked(py, n, 12, |i, j| {
@@ -157,9 +205,10 @@ fn rotate(
 ) -> PyResult<()> {
     let policy = parse_on_invalid(on_invalid)?;
     with_float!(quat, "quat", T => {
-        let q: PyReadonlyArray1<T> = read(quat, "quat")?;
-        let v: PyReadonlyArray1<T> = read(vectors, "vectors")?;
-        let mut o: PyReadwriteArray1<T> = write(out, "out")?;
+        let (qa, va) = (array::<T>(quat, "quat")?, array::<T>(vectors, "vectors")?);
+        let oa = array::<T>(out, "out")?;
+        disjoint(&[("out", oa)], &[("quat", qa), ("vectors", va)])?;
+        let (q, v, mut o) = (read(qa, "quat")?, read(va, "vectors")?, write(oa, "out")?);
         let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
         let s = k.saturating_mul(3);
         match frames_of(&[(qs.len(), 4), (vs.len(), s), (os.len(), s)]).filter(|_| k > 0) {
@@ -192,9 +241,10 @@ fn to_invariant(
     let conv = conventions(&up, scalar_first, on_invalid)?;
     let dir = self::direction(direction, conv)?;
     with_float!(quat, "quat", T => {
-        let q: PyReadonlyArray1<T> = read(quat, "quat")?;
-        let v: PyReadonlyArray1<T> = read(vectors, "vectors")?;
-        let mut o: PyReadwriteArray1<T> = write(out, "out")?;
+        let (qa, va) = (array::<T>(quat, "quat")?, array::<T>(vectors, "vectors")?);
+        let oa = array::<T>(out, "out")?;
+        disjoint(&[("out", oa)], &[("quat", qa), ("vectors", va)])?;
+        let (q, v, mut o) = (read(qa, "quat")?, read(va, "vectors")?, write(oa, "out")?);
         let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
         let s = k.saturating_mul(3);
         match frames_of(&[(qs.len(), 4), (vs.len(), s), (os.len(), s)]).filter(|_| k > 0) {
@@ -228,10 +278,14 @@ fn canonicalize_with_vectors(
     let conv = conventions(&up, scalar_first, on_invalid)?;
     let dir = self::direction(direction, conv)?;
     with_float!(quat, "quat", T => {
-        let q: PyReadonlyArray1<T> = read(quat, "quat")?;
-        let v: PyReadonlyArray1<T> = read(vectors, "vectors")?;
-        let mut oq: PyReadwriteArray1<T> = write(out_quat, "out")?;
-        let mut ov: PyReadwriteArray1<T> = write(out_vectors, "out")?;
+        let (qa, va) = (array::<T>(quat, "quat")?, array::<T>(vectors, "vectors")?);
+        let (oqa, ova) = (array::<T>(out_quat, "out")?, array::<T>(out_vectors, "out")?);
+        disjoint(
+            &[("out_quat", oqa), ("out_vectors", ova)],
+            &[("quat", qa), ("vectors", va)],
+        )?;
+        let (q, v) = (read(qa, "quat")?, read(va, "vectors")?);
+        let (mut oq, mut ov) = (write(oqa, "out")?, write(ova, "out")?);
         let (qs, vs) = (q.as_slice()?, v.as_slice()?);
         let (oqs, ovs) = (oq.as_slice_mut()?, ov.as_slice_mut()?);
         let s = k.saturating_mul(3);
