@@ -414,6 +414,37 @@ def test_no_panic_on_aliased_out():
         dirinv.canonicalize_with_vectors(q, v, out=overlap)
 
 
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_out_an_input_equals_out_of_place(dtype):
+    """``out=`` an input (in place, or a view overlapping it) gives the out-of-place result:
+    the input is read as it was before the call."""
+    rng = np.random.default_rng(7)
+    q = rng.normal(size=(5, 4)).astype(dtype)
+    v = rng.normal(size=(5, 3, 3)).astype(dtype)
+    g0, v0 = dirinv.canonicalize_with_vectors(q, v, up="z")
+    qi, vi = q.copy(), v.copy()
+    got = dirinv.canonicalize_with_vectors(qi, vi, up="z", out=(qi, vi))
+    assert got[0] is qi and got[1] is vi
+    assert np.array_equal(qi, g0) and np.array_equal(vi, v0)
+    qi, vi = q.copy(), v.copy()
+    want = dirinv.to_invariant(q[:, None], v, "z")
+    assert dirinv.to_invariant(qi[:, None], vi, "z", out=vi) is vi
+    assert np.array_equal(vi, want)
+    vi = v.copy()
+    assert np.array_equal(dirinv.rotate(q[:, None], vi, out=vi), dirinv.rotate(q[:, None], v))
+    qi = q.copy()
+    assert np.array_equal(dirinv.multiply(qi, q[::-1], out=qi), dirinv.multiply(q, q[::-1]))
+    for fn in ROW_FUNCS[1:3]:  # the (..., 4) outputs
+        qi = q.copy()
+        assert np.array_equal(fn(qi, out=qi), fn(q))
+    # Overlapping outputs of one call stay an error, whatever the inputs.
+    buf = np.zeros(5 * 4 + 5 * 3 * 3, dtype)
+    outs = (buf[:20].reshape(5, 4), buf[8:53].reshape(5, 3, 3))
+    with pytest.raises(ValueError, match=re.escape("`out[0]` and `out[1]` must not overlap")):
+        dirinv.canonicalize_with_vectors(q, v, out=outs)
+    assert not buf.any()
+
+
 def _core_buffers():
     f64, f32 = np.ones(8), np.ones(8, np.float32)
     strided = np.ones(16)[::2]  # its own memory: aliasing is test_compiled_layer_aliasing
@@ -449,26 +480,30 @@ def test_no_panic_in_the_compiled_layer():
     _core.set_num_threads(0)
 
 
-def test_compiled_layer_aliasing_is_an_error():
-    """The core never sees overlapping buffers: the binding names the pair and writes
-    nothing (the public functions copy such an input, or refuse overlapping outputs)."""
-    buf = np.tile(np.array(IDENT), 3)
-    with pytest.raises(_core.OverlapError) as info:
-        _core.canonicalize(buf, [1.0, 0.0, 0.0], "y", False, buf)
-    assert info.value.args == ("`out` and `quat` overlap in memory", "out", "quat")
-    assert isinstance(info.value, ValueError)
-    both = np.tile(np.array(IDENT), 8)  # partial overlap, by one value, and out with out
+def test_compiled_layer_copies_an_input_that_overlaps_its_output():
+    """The core never sees overlapping buffers: the binding copies an input that overlaps
+    an output (so in place equals out of place), and refuses overlapping outputs before it
+    writes anything."""
+    d = [1.0, 0.0, 0.0]
+    buf = np.tile(np.array(IDENT), 3) + np.arange(12) * 0.1
+    want = np.empty(12)
+    _core.canonicalize(buf, d, "y", False, want)
+    _core.canonicalize(buf, d, "y", False, buf)  # in place
+    assert np.array_equal(buf, want)
+    both = np.tile(np.array(IDENT), 8) + np.arange(32) * 0.01  # partial overlap, by one value
+    want = np.empty(3)
+    _core.rotate(both[:4].copy(), both[8:11].copy(), 1, False, want)
+    _core.rotate(both[:4], both[8:11], 1, False, both[10:13])
+    assert np.array_equal(both[10:13], want)
     before = both.copy()
+    outs = (both[16:20], both[19:22])
     with pytest.raises(_core.OverlapError) as info:
-        _core.rotate(both[:4], both[8:11], 1, False, both[10:13])
-    assert info.value.args[1:] == ("out", "vectors")
-    with pytest.raises(_core.OverlapError) as info:
-        _core.canonicalize_with_vectors(
-            both[:4], both[4:7], 1, [1.0, 0.0, 0.0], "y", False, both[16:20], both[19:22]
-        )
-    assert info.value.args[1:] == ("out_quat", "out_vectors")
+        _core.canonicalize_with_vectors(both[:4], both[4:7], 1, d, "y", False, *outs)
+    msg = "`out_quat` and `out_vectors` overlap in memory"
+    assert info.value.args == (msg, "out_quat", "out_vectors")
+    assert isinstance(info.value, ValueError)
     assert np.array_equal(both, before)
-    _core.rotate(both[:4], both[4:7], 1, False, both[7:10])  # adjacent: apart
+    _core.canonicalize_with_vectors(both[:4], both[4:7], 1, d, "y", False, both[16:20], both[20:23])
 
 
 def test_row_error_carries_its_fields():

@@ -1,11 +1,11 @@
 """Batch plumbing shared by every NumPy entry point: inputs, outputs, errors, broadcasting.
 
 Inputs become float32/float64 arrays of shape (..., last) (:func:`floats`); outputs are
-checked or allocated (:func:`check_out`) and kept apart from inputs (:func:`apart`, or
-:func:`run`, which lets the binding find an overlap), since the core borrows them
-separately; a core ``RowError`` about a flat row is rewritten as an index into the caller's
-own array (:func:`raise_row_error`, :class:`Rows`), through any broadcasting
-(:func:`frames_inputs` plans how (..., 4) quaternions meet (..., 3) vectors).
+checked or allocated (:func:`check_out`; the binding copies an input that overlaps an
+output, ``out=`` an input, since the core borrows them separately); a core ``RowError``
+about a flat row is rewritten as an index into the caller's own array
+(:func:`raise_row_error`, :class:`Rows`), through any broadcasting (:func:`frames_inputs`
+plans how (..., 4) quaternions meet (..., 3) vectors).
 """
 
 from __future__ import annotations
@@ -48,36 +48,6 @@ def check_out(out: Any, shape: Tuple[int, ...], dtype: np.dtype, name: str = "ou
     if not out.flags.c_contiguous or not out.flags.writeable:
         raise ValueError(f"`{name}` must be a writeable C-contiguous array.")
     return out
-
-
-def run(
-    fn: Any,
-    ins: Tuple[np.ndarray, ...],
-    mid: Tuple[Any, ...],
-    outs: Tuple[np.ndarray, ...],
-    policy: str,
-) -> None:
-    """``fn(*ins, *mid, *outs, policy)``: a core batch call on C-contiguous buffers (of any
-    shape, read flat). The binding refuses buffers that overlap before it writes anything
-    (``_core.OverlapError``): an input overlapping an output (``out=`` an input, in place)
-    is then copied and the call made again, overlapping outputs are a ``ValueError``. This
-    costs nothing when nothing overlaps, unlike a ``np.may_share_memory`` per pair."""
-    try:
-        fn(*ins, *mid, *outs, policy)
-    except _core.OverlapError as e:
-        if e.args[2].startswith("out"):
-            raise ValueError("`out[0]` and `out[1]` must not overlap.") from None
-        fn(*(apart(a, *outs) for a in ins), *mid, *outs, policy)
-
-
-def apart(arr: np.ndarray, *outs: np.ndarray) -> np.ndarray:
-    """``arr``, copied if it may share memory with an output (``out=`` an input, in place):
-    the core borrows inputs and outputs separately and must never see them overlap."""
-    for o in outs:  # a plain loop: this runs on every call, so no generator
-        if np.may_share_memory(arr, o):
-            copy: np.ndarray = arr.copy()
-            return copy
-    return arr
 
 
 def padded(prefix: Tuple[int, ...], full: Tuple[int, ...]) -> Tuple[int, ...]:
@@ -159,14 +129,16 @@ def frames_plan(qbatch: Shape, vbatch: Shape) -> Tuple[Shape, Shape, int]:
 def frames_inputs(
     q: np.ndarray, v: np.ndarray, dtype: np.dtype
 ) -> Tuple[np.ndarray, np.ndarray, int, Shape, Shape]:
-    qb, vb = q.shape[:-1], v.shape[:-1]
-    if len(qb) >= 2 and qb[-1] == 1 and qb[:-1] == vb[:-1]:
+    qs, vs = q.shape, v.shape
+    if len(qs) >= 3 and qs[-2] == 1 and qs[:-2] == vs[:-2]:
         # Fast path of the common case, quat (..., T, 1, 4) with vectors (..., T, J, 3): the
         # plan below gives prefix (..., T) and k = J for it (the core reads quat flat, the
         # same as (..., T, 4)).
         qq = np.ascontiguousarray(q, dtype=dtype)
         vv = np.ascontiguousarray(v, dtype=dtype)
-        return qq, vv, vb[-1], vb, qb[:-1]
+        vb = vs[:-1]
+        return qq, vv, vs[-2], vb, vb[:-1]
+    qb, vb = qs[:-1], vs[:-1]
     full, qpad, split = frames_plan(qb, vb)
     prefix = full[:split]
     k = math.prod(full[split:])

@@ -15,7 +15,8 @@ Errors: a bad row raises :class:`RowError` (a ``ValueError``) with
 ``"not finite"`` -- unless ``on_invalid="nan"``, which writes NaN for that row (a bad
 quaternion: all of its frame's outputs; a non-finite vector: that vector) and goes on; bad
 lengths or directions raise ``ValueError``; buffers of another dtype raise ``TypeError``;
-an output overlapping another output or an input raises :class:`OverlapError` before
+an input that overlaps an output is copied first (``out=`` an input works in place, reading
+the input as it was), and two outputs that overlap raise :class:`OverlapError` before
 anything is written (the core borrows every buffer separately).
 
 Interrupts: the batch kernels run in chunks of about 16 M values and check for signals
@@ -65,8 +66,8 @@ class RowError(ValueError):
     args: Tuple[str, str, int, str]
 
 class OverlapError(ValueError):
-    """Two buffers of a batch call overlap in memory (the call writes nothing). args:
-    (message, output, other buffer): an output, then another output or an input."""
+    """Two outputs of a batch call overlap in memory (the call writes nothing). args:
+    (message, output, other output)."""
 
     args: Tuple[str, str, str]
 

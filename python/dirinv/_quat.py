@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
-from ._batch import Rows, apart, check_out, frames_inputs, padded
+from ._batch import Rows, check_out, frames_inputs, padded
 from ._conventions import ON_INVALID, float_array, parse_choice, parse_flag, result_dtype, up_index
 
 __all__ = ["multiply", "rotate", "up_in_root"]
@@ -63,8 +63,9 @@ def multiply(
         raise ValueError(f"Shapes of `a` {qa.shape} and `b` {qb.shape} do not broadcast.") from None
     policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
     res = check_out(out, batch + (4,), dtype)
-    aa = apart(np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype), res)
-    bb = apart(np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype), res)
+    # The binding copies an input that overlaps `res` (out= an input: in place).
+    aa = np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype)
+    bb = np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype)
     with Rows(a=(batch, qa.shape[:-1]), b=(batch, qb.shape[:-1])):
         sf = parse_flag(scalar_first)
         _core.multiply(aa.reshape(-1), bb.reshape(-1), sf, res.reshape(-1), policy)
@@ -111,9 +112,7 @@ def rotate(
     policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
     dtype = result_dtype(q, v)
     qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
-    res = check_out(out, full + (3,), dtype)
-    if out is not None:  # a fresh output shares memory with nothing
-        qq, vv = apart(qq, res), apart(vv, res)
+    res = check_out(out, full + (3,), dtype)  # the binding copies an input overlapping it
     with Rows(quat=(padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
         sf = parse_flag(scalar_first)
         _core.rotate(qq.reshape(-1), vv.reshape(-1), k, sf, res.reshape(-1), policy)

@@ -34,7 +34,6 @@ from ._batch import (
     frames_inputs,
     padded,
     raise_row_error,
-    run,
     scalar_or_array,
 )
 from ._conventions import ON_INVALID, Vector3, parse_choice, result_dtype
@@ -89,7 +88,7 @@ def _rows_call(fn: Any, quat: Any, direction: Any, up: Any, scalar_first: Any, w
     shape = q.shape if width == 4 else batch + ((width,) if width else ())
     res = check_out(out, shape, q.dtype)
     try:
-        run(fn, (np.ascontiguousarray(q),), (d, up, sf), (res,), policy)
+        fn(np.ascontiguousarray(q), d, up, sf, res, policy)  # copies q if it overlaps out
     except _core.RowError as e:
         raise_row_error(e, {"quat": (batch, batch)})
     return scalar_or_array(res, out)
@@ -312,7 +311,7 @@ def to_invariant(
     qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
     res = check_out(out, vv.shape, dtype)  # full + (3,)
     try:
-        run(_core.to_invariant, (qq, vv), (k, d, up, sf), (res,), policy)
+        _core.to_invariant(qq, vv, k, d, up, sf, res, policy)  # copies inputs overlapping out
     except _core.RowError as e:
         raise_row_error(
             e, {"quat": (padded(prefix, full), q.shape[:-1]), "vectors": (full, v.shape[:-1])}
@@ -378,8 +377,10 @@ def canonicalize_with_vectors(
         ov = check_out(out[1], v.shape, dtype, "out[1]")
     qc = np.ascontiguousarray(q, dtype=dtype)
     vc = np.ascontiguousarray(v, dtype=dtype)
-    try:  # run() raises the ValueError of overlapping outputs before anything is written
-        run(_core.canonicalize_with_vectors, (qc, vc), (k, d, up, sf), (oq, ov), policy)
+    try:  # the binding copies an input that overlaps an output, refuses overlapping outputs
+        _core.canonicalize_with_vectors(qc, vc, k, d, up, sf, oq, ov, policy)
+    except _core.OverlapError:
+        raise ValueError("`out[0]` and `out[1]` must not overlap.") from None
     except _core.RowError as e:
         raise_row_error(e, {"quat": (batch, batch), "vectors": (v.shape[:-1], v.shape[:-1])})
     return oq, ov

@@ -1,8 +1,8 @@
 //! `dirinv._core`: the thin PyO3 layer over `dirinv-core`.
 //!
 //! The Python package (`python/dirinv`) checks shapes, broadcasts and allocates; this crate
-//! receives C-contiguous `float32`/`float64` buffers (any shape, read flat), refuses
-//! overlapping ones ([`OverlapError`]), releases the GIL around every
+//! receives C-contiguous `float32`/`float64` buffers (any shape, read flat), copies an
+//! input that overlaps an output, refuses overlapping outputs ([`OverlapError`]), releases the GIL around every
 //! batch call (`py.detach`), runs the core inside dirinv's rayon pool and maps the core's
 //! one error enum to Python exceptions in one place ([`CoreError`]).
 
@@ -30,8 +30,8 @@ create_exception!(
     _core,
     OverlapError,
     PyValueError,
-    "Two buffers of a batch call overlap in memory (the call writes nothing). args: \
-     (message, output, other buffer): an output, then another output or an input."
+    "Two outputs of a batch call overlap in memory (the call writes nothing). args: \
+     (message, output, other output)."
 );
 
 /// Wraps a core error so it converts into a Python exception with `?`.

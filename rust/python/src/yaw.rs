@@ -1,5 +1,5 @@
 //! Bindings of `dirinv_core::yaw`: every function takes C-contiguous buffers (of any shape,
-//! read flat) and writes into `out`.
+//! read flat) and writes into `out`; an input that overlaps an output is copied first.
 
 use dirinv_core::yaw as core_yaw;
 use dirinv_core::{Conventions, Direction};
@@ -36,28 +36,56 @@ fn span<T: Element>(a: &Bound<'_, PyArrayDyn<T>>) -> (usize, usize) {
     )
 }
 
-/// `OverlapError` naming the first two named buffers whose memory overlaps: outputs with
-/// each other first, then inputs with outputs (the caller copies such an input and calls
-/// again, which is how `out=` an input works). The kernels borrow every buffer separately.
-fn disjoint<T: Element>(
-    outs: &[(&str, &Bound<'_, PyArrayDyn<T>>)],
-    ins: &[(&str, &Bound<'_, PyArrayDyn<T>>)],
-) -> PyResult<()> {
-    let overlap =
-        |a: (usize, usize), b: (usize, usize)| a.0 < a.1 && b.0 < b.1 && a.0 < b.1 && b.0 < a.1;
-    for (i, &(oname, o)) in outs.iter().enumerate() {
-        for &(other, p) in outs[i + 1..].iter().chain(ins) {
+fn overlap(a: (usize, usize), b: (usize, usize)) -> bool {
+    a.0 < a.1 && b.0 < b.1 && a.0 < b.1 && b.0 < a.1
+}
+
+/// `OverlapError` if two outputs overlap in memory (the call writes nothing then).
+fn outputs_apart<T: Element>(outs: &[(&str, &Bound<'_, PyArrayDyn<T>>)]) -> PyResult<()> {
+    for (i, &(name, o)) in outs.iter().enumerate() {
+        for &(other, p) in &outs[i + 1..] {
             if overlap(span(o), span(p)) {
-                let msg = format!("`{oname}` and `{other}` overlap in memory");
+                let msg = format!("`{name}` and `{other}` overlap in memory");
                 return Err(OverlapError::new_err((
                     msg,
-                    oname.to_string(),
+                    name.to_string(),
                     other.to_string(),
                 )));
             }
         }
     }
     Ok(())
+}
+
+/// An input of a batch call: borrowed, or copied when it overlaps an output (`out=` an
+/// input, in place), so the kernel reads what the input held before the call.
+enum Input<'py, T: Element> {
+    Borrowed(PyReadonlyArrayDyn<'py, T>),
+    Copied(Vec<T>),
+}
+
+impl<T: Element> Input<'_, T> {
+    fn as_slice(&self) -> PyResult<&[T]> {
+        match self {
+            Input::Borrowed(a) => Ok(a.as_slice()?),
+            Input::Copied(v) => Ok(v),
+        }
+    }
+}
+
+/// Borrows the input `a` for reading, or copies it (and lets it go) if it overlaps one of
+/// `outs`, which the call then borrows for writing.
+fn input<'py, T: Element + Copy>(
+    a: &Bound<'py, PyArrayDyn<T>>,
+    name: &str,
+    outs: &[&Bound<'py, PyArrayDyn<T>>],
+) -> PyResult<Input<'py, T>> {
+    let r = read(a, name)?;
+    if outs.iter().any(|o| overlap(span(a), span(o))) {
+        Ok(Input::Copied(r.as_slice()?.to_vec()))
+    } else {
+        Ok(Input::Borrowed(r))
+    }
 }
 
 /// Borrows `a` for reading. rust-numpy's `extract` panics when the array is already
@@ -140,8 +168,7 @@ macro_rules! rows_binding {
             let dir = self::direction(direction, conv)?;
             with_float!(quat, "quat", T => {
                 let (qa, oa) = (array::<T>(quat, "quat")?, array::<T>(out, "out")?);
-                disjoint(&[("out", oa)], &[("quat", qa)])?;
-                let (q, mut o) = (read(qa, "quat")?, write(oa, "out")?);
+                let (q, mut o) = (input(qa, "quat", &[oa])?, write(oa, "out")?);
                 let (qs, os) = (q.as_slice()?, o.as_slice_mut()?);
                 let ostride: usize = $ostride;
                 match frames_of(&[(qs.len(), 4), (os.len(), ostride)]) {
@@ -175,8 +202,8 @@ fn multiply(
     let policy = parse_on_invalid(on_invalid)?;
     with_float!(a, "a", T => {
         let (aa, ba, oa) = (array::<T>(a, "a")?, array::<T>(b, "b")?, array::<T>(out, "out")?);
-        disjoint(&[("out", oa)], &[("a", aa), ("b", ba)])?;
-        let (a, b, mut o) = (read(aa, "a")?, read(ba, "b")?, write(oa, "out")?);
+        let (a, b) = (input(aa, "a", &[oa])?, input(ba, "b", &[oa])?);
+        let mut o = write(oa, "out")?;
         let (as_, bs, os) = (a.as_slice()?, b.as_slice()?, o.as_slice_mut()?);
         match frames_of(&[(as_.len(), 4), (bs.len(), 4), (os.len(), 4)]) {
             Some(n) => chunked(py, n, 12, |i, j| {
@@ -207,8 +234,8 @@ fn rotate(
     with_float!(quat, "quat", T => {
         let (qa, va) = (array::<T>(quat, "quat")?, array::<T>(vectors, "vectors")?);
         let oa = array::<T>(out, "out")?;
-        disjoint(&[("out", oa)], &[("quat", qa), ("vectors", va)])?;
-        let (q, v, mut o) = (read(qa, "quat")?, read(va, "vectors")?, write(oa, "out")?);
+        let (q, v) = (input(qa, "quat", &[oa])?, input(va, "vectors", &[oa])?);
+        let mut o = write(oa, "out")?;
         let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
         let s = k.saturating_mul(3);
         match frames_of(&[(qs.len(), 4), (vs.len(), s), (os.len(), s)]).filter(|_| k > 0) {
@@ -243,8 +270,8 @@ fn to_invariant(
     with_float!(quat, "quat", T => {
         let (qa, va) = (array::<T>(quat, "quat")?, array::<T>(vectors, "vectors")?);
         let oa = array::<T>(out, "out")?;
-        disjoint(&[("out", oa)], &[("quat", qa), ("vectors", va)])?;
-        let (q, v, mut o) = (read(qa, "quat")?, read(va, "vectors")?, write(oa, "out")?);
+        let (q, v) = (input(qa, "quat", &[oa])?, input(va, "vectors", &[oa])?);
+        let mut o = write(oa, "out")?;
         let (qs, vs, os) = (q.as_slice()?, v.as_slice()?, o.as_slice_mut()?);
         let s = k.saturating_mul(3);
         match frames_of(&[(qs.len(), 4), (vs.len(), s), (os.len(), s)]).filter(|_| k > 0) {
@@ -280,11 +307,8 @@ fn canonicalize_with_vectors(
     with_float!(quat, "quat", T => {
         let (qa, va) = (array::<T>(quat, "quat")?, array::<T>(vectors, "vectors")?);
         let (oqa, ova) = (array::<T>(out_quat, "out")?, array::<T>(out_vectors, "out")?);
-        disjoint(
-            &[("out_quat", oqa), ("out_vectors", ova)],
-            &[("quat", qa), ("vectors", va)],
-        )?;
-        let (q, v) = (read(qa, "quat")?, read(va, "vectors")?);
+        outputs_apart(&[("out_quat", oqa), ("out_vectors", ova)])?;
+        let (q, v) = (input(qa, "quat", &[oqa, ova])?, input(va, "vectors", &[oqa, ova])?);
         let (mut oq, mut ov) = (write(oqa, "out")?, write(ova, "out")?);
         let (qs, vs) = (q.as_slice()?, v.as_slice()?);
         let (oqs, ovs) = (oq.as_slice_mut()?, ov.as_slice_mut()?);
