@@ -31,7 +31,8 @@ What it measures, in this order, all in the same process:
    Each time is the best of several runs. GB/s = (bytes of inputs + bytes of outputs) / time;
    "x out=" / "x fresh" = how many times faster dirinv (out= / fresh) is than that row.
    All implementations are checked against each other first (max abs difference).
-3. Per-call overhead: T = 1 and T = 1e3 through the public API and through the raw binding.
+3. Per-call overhead: T = 1 and T = 1e3 through the public API and through the raw binding
+   (``canonicalize_with_vectors``), and ``to_invariant`` / ``canonicalize`` (out= and fresh).
 4. Peak memory of one ``canonicalize_with_vectors`` call on a 1e7-frame float32 batch
    (``--quick``: 1e6), from the kernel's peak-RSS counter (reset through /proc/self/clear_refs)
    and tracemalloc: it should be the outputs plus a little.
@@ -376,15 +377,21 @@ def workload_a(sizes, min_time: float, gbs_memcpy: float, notes: List[str]) -> L
 
 def _per_call(frames: int, min_time: float, calls: int = 200) -> Dict[str, float]:
     q, v = inputs(frames, np.float64)
-    oq, ov = np.empty_like(q), np.empty_like(v)
+    qz = q[:, None]
+    oq, ov, ot = np.empty_like(q), np.empty_like(v), np.empty_like(v)
     fq, fv, foq, fov = q.reshape(-1), v.reshape(-1), oq.reshape(-1), ov.reshape(-1)
     d = (1.0, 0.0, 0.0)
+    # canonicalize_with_vectors keeps the unprefixed names of the earlier harness runs.
     cases = {
         "out=": lambda: dirinv.canonicalize_with_vectors(q, v, up="z", out=(oq, ov)),
         "fresh": lambda: dirinv.canonicalize_with_vectors(q, v, up="z"),
         "raw binding": lambda: _core.canonicalize_with_vectors(
             fq, fv, JOINTS, d, "z", False, foq, fov
         ),
+        "to_invariant out=": lambda: dirinv.to_invariant(qz, v, up="z", out=ot),
+        "to_invariant fresh": lambda: dirinv.to_invariant(qz, v, up="z"),
+        "canonicalize out=": lambda: dirinv.canonicalize(q, up="z", out=oq),
+        "canonicalize fresh": lambda: dirinv.canonicalize(q, up="z"),
     }
     res = {}
     for name, fn in cases.items():
@@ -398,7 +405,9 @@ def _per_call(frames: int, min_time: float, calls: int = 200) -> Dict[str, float
 
 
 def overhead(min_time: float) -> Dict[str, float]:
-    """Microseconds per call at 1 and 1000 frames: public API (out= / fresh) and raw binding."""
+    """Microseconds per call at 1 and 1000 frames (f64, 24 vectors, Z-up, facing +X):
+    canonicalize_with_vectors through the public API (out= / fresh) and the raw binding,
+    to_invariant (quat (T, 1, 4)) and canonicalize (out= / fresh)."""
     return {**_per_call(1, min_time), **_per_call(1000, min_time)}
 
 
@@ -507,8 +516,12 @@ def check_targets(rows, gbs, gbs2, ratio, ov, mem) -> List[dict]:
     for impl in ("dirinv out=", "dirinv fresh"):
         x = ratio[f"{impl} T={big}"]
         add(f"{impl}: float32 >= 1.8x float64 frames/s", f"{x:.2f}x", x >= 1.8)
-    t1 = ov["T=1 out= us"]
-    add("per-call overhead a few us (T = 1, out=)", f"{t1:.1f} us", t1 <= 5)
+    t1 = ov["T=1 to_invariant out= us"], ov["T=1 to_invariant fresh us"]
+    add(
+        "to_invariant at T = 1 <= 3 us (out= and fresh)",
+        f"{t1[0]:.2f} us out=, {t1[1]:.2f} us fresh",
+        max(t1) <= 3,
+    )
     extra = mem["extra_over_outputs_mb"]
     add(
         f"peak memory of a {mem['frames']:.0e}-frame float32 call <= outputs + small scratch",
@@ -624,10 +637,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         )
 
     ov = overhead(0.05 if quick else 0.3)
-    print(
-        "\nper-call cost (f64, 24 vectors per frame): "
-        + ", ".join(f"{k} {x:.2f}" for k, x in ov.items())
-    )
+    print("\nper-call cost (f64, 24 vectors per frame, us):")
+    for frames in (1, 1000):
+        at = {k[len(f"T={frames} ") : -3]: x for k, x in ov.items() if k.startswith(f"T={frames} ")}
+        print(f"  T={frames}: " + ", ".join(f"{k} {x:.2f}" for k, x in at.items()))
 
     mem = peak_memory(1_000_000 if quick else 10_000_000)
     print(
