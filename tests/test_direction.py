@@ -132,3 +132,47 @@ def test_a_motion_is_recognised_by_type_not_by_attributes():
         dirinv.yaw_angle(LooksLikeAMotion())
     with pytest.raises(TypeError, match="must be a dirinv.Motion"):
         dirinv.features(LooksLikeAMotion())
+
+
+def test_parsed_conventions_are_reused_only_for_the_same_exact_values():
+    """Array calls parse their conventions once per spelling (a per-call cost); a cached
+    spelling never changes what another value, a Motion or a search gives or raises."""
+    from dirinv import _yaw
+
+    rng = np.random.default_rng(3)
+    q = random_quats(rng, (30,))
+    calls = [
+        ("x", None, False, "raise"), ("x", "z", True, "nan"), (" -Z ", "+Y", False, "raise"),
+    ]
+    for d, up, sf, pol in calls * 2:  # the second round hits the cache
+        got = dirinv.canonicalize(q, d, up=up, scalar_first=sf, on_invalid=pol)
+        want = dirinv.canonicalize(q, np.array(resolve_direction(d)), up=up or "y",
+                                   scalar_first=sf, on_invalid=pol)
+        np.testing.assert_array_equal(got, want)
+    assert ("x", "z", True, "nan") in _yaw._PARSED
+    # Values equal to a cached key but of another type keep their own checks.
+    for bad in (1.0, "True"):
+        with pytest.raises(TypeError, match="scalar_first"):
+            dirinv.canonicalize(q, "x", up="z", scalar_first=bad, on_invalid="nan")
+    np.testing.assert_array_equal(
+        dirinv.canonicalize(q, "x", up="z", scalar_first=np.True_, on_invalid="nan"),
+        dirinv.canonicalize(q, "x", up="z", scalar_first=True, on_invalid="nan"),
+    )
+    with pytest.raises(ValueError, match="on_invalid"):
+        dirinv.canonicalize(q, "x", on_invalid="Raise")
+    # A Motion brings its own up, whatever was cached for arrays.
+    mz = _motion(up="z")
+    np.testing.assert_array_equal(
+        dirinv.yaw_angle(mz, "x"), dirinv.yaw_angle(mz.root_quat, "x", up="z")
+    )
+    # Searches depend on their clip: never cached.
+    other = random_quats(np.random.default_rng(4), (30,))
+    for clip in (q, other):
+        got = dirinv.yaw_angle(clip, "auto")
+        want = dirinv.yaw_angle(clip, resolve_direction("auto", clip))
+        np.testing.assert_array_equal(got, want)
+    assert not any(k[0] == "auto" for k in _yaw._PARSED)
+    # Bounded: endless spellings of one axis do not grow it without limit.
+    for n in range(3 * _yaw._MAX_PARSED):
+        dirinv.yaw_angle(q, " " * n + "x")
+    assert len(_yaw._PARSED) <= _yaw._MAX_PARSED
