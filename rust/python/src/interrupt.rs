@@ -14,16 +14,20 @@ use crate::{in_pool, CoreError};
 /// large enough that f64 outputs still take the streaming-store path.
 const CHUNK_VALUES: usize = 1 << 24;
 
-/// Values (input plus output) of a call small enough to run with the GIL held: a few
-/// microseconds of work at most, less than releasing and taking back the GIL costs
-/// (`to_invariant` of one frame is about 0.1 µs of work in a 0.6 µs call).
+/// Values (input plus output) of a call small enough to run on the calling thread with the
+/// GIL held: a few microseconds of work at most, less than releasing and taking back the GIL
+/// costs, and far less than a hop to dirinv's pool (about 5 µs when `set_num_threads` has
+/// made one; `to_invariant` of one frame is about 0.1 µs of work in a 0.6 µs call). The core
+/// runs such a batch serially anyway (below its `par::SERIAL_ELEMS`, 2^16), so the pool
+/// would not be used.
 const SMALL_VALUES: usize = 1 << 12;
 
 /// How often the calling thread looks for signals while a search runs.
 const POLL: Duration = Duration::from_millis(10);
 
 /// Runs `f(first, end)` over the frames `0..frames` in chunks of whole frames (each chunk
-/// with the GIL released, inside dirinv's pool; a small call in one go with the GIL held), checking for signals between chunks: a
+/// with the GIL released, inside dirinv's pool; a small call in one go on this thread with
+/// the GIL held), checking for signals between chunks: a
 /// Ctrl-C raises `KeyboardInterrupt` after the chunk running at the time, so `out` then
 /// holds the results of the frames before the interrupt and unspecified values after.
 /// `values_per_frame` sizes the chunks. `f` shifts the rows of its errors itself.
@@ -37,7 +41,7 @@ where
     F: FnMut(usize, usize) -> dirinv_core::Result<()> + Send,
 {
     if frames.saturating_mul(values_per_frame) <= SMALL_VALUES {
-        return Ok(in_pool(|| f(0, frames)).map_err(CoreError)?);
+        return Ok(f(0, frames).map_err(CoreError)?);
     }
     let step = (CHUNK_VALUES / values_per_frame.max(1)).max(1);
     let mut first: usize = 0;
