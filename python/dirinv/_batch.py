@@ -1,10 +1,11 @@
 """Batch plumbing shared by every NumPy entry point: inputs, outputs, errors, broadcasting.
 
 Inputs become float32/float64 arrays of shape (..., last) (:func:`floats`); outputs are
-checked or allocated (:func:`check_out`) and kept apart from inputs (:func:`apart`), since
-the core borrows them separately; a core ``RowError`` about a flat row is rewritten as an
-index into the caller's own array (:func:`raise_row_error`, :class:`Rows`), through any
-broadcasting (:func:`frames_inputs` plans how (..., 4) quaternions meet (..., 3) vectors).
+checked or allocated (:func:`check_out`; the binding copies an input that overlaps an
+output, ``out=`` an input, since the core borrows them separately); a core ``RowError``
+about a flat row is rewritten as an index into the caller's own array
+(:func:`raise_row_error`, :class:`Rows`), through any broadcasting (:func:`frames_inputs`
+plans how (..., 4) quaternions meet (..., 3) vectors).
 """
 
 from __future__ import annotations
@@ -19,13 +20,14 @@ from . import _core
 from ._conventions import float_array
 
 Shape = Tuple[int, ...]
-_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
+_F32, _F64 = np.dtype(np.float32), np.dtype(np.float64)
 
 
 def floats(x: Any, name: str, last: int) -> np.ndarray:
     """:func:`float_array` with a fast path for float32/float64 arrays of the right shape."""
-    if type(x) is np.ndarray and x.dtype in _FLOATS and x.ndim and x.shape[-1] == last:
-        if x.flags.aligned:
+    if type(x) is np.ndarray and x.ndim and x.shape[-1] == last:
+        dt = x.dtype  # `is`: the native dtypes are singletons; others take the general path
+        if (dt is _F64 or dt is _F32) and x.flags.aligned:
             return x
     return float_array(x, name, last)
 
@@ -46,16 +48,6 @@ def check_out(out: Any, shape: Tuple[int, ...], dtype: np.dtype, name: str = "ou
     if not out.flags.c_contiguous or not out.flags.writeable:
         raise ValueError(f"`{name}` must be a writeable C-contiguous array.")
     return out
-
-
-def apart(arr: np.ndarray, *outs: np.ndarray) -> np.ndarray:
-    """``arr``, copied if it may share memory with an output (``out=`` an input, in place):
-    the core borrows inputs and outputs separately and must never see them overlap."""
-    for o in outs:  # a plain loop: this runs on every call, so no generator
-        if np.may_share_memory(arr, o):
-            copy: np.ndarray = arr.copy()
-            return copy
-    return arr
 
 
 def padded(prefix: Tuple[int, ...], full: Tuple[int, ...]) -> Tuple[int, ...]:
@@ -137,13 +129,16 @@ def frames_plan(qbatch: Shape, vbatch: Shape) -> Tuple[Shape, Shape, int]:
 def frames_inputs(
     q: np.ndarray, v: np.ndarray, dtype: np.dtype
 ) -> Tuple[np.ndarray, np.ndarray, int, Shape, Shape]:
-    qb, vb = q.shape[:-1], v.shape[:-1]
-    if len(qb) >= 2 and qb[-1] == 1 and qb[:-1] == vb[:-1]:
+    qs, vs = q.shape, v.shape
+    if len(qs) >= 3 and qs[-2] == 1 and qs[:-2] == vs[:-2]:
         # Fast path of the common case, quat (..., T, 1, 4) with vectors (..., T, J, 3): the
-        # plan below gives prefix (..., T) and k = J for it.
-        qq = np.ascontiguousarray(q.reshape(qb[:-1] + (4,)), dtype=dtype)
+        # plan below gives prefix (..., T) and k = J for it (the core reads quat flat, the
+        # same as (..., T, 4)).
+        qq = np.ascontiguousarray(q, dtype=dtype)
         vv = np.ascontiguousarray(v, dtype=dtype)
-        return qq, vv, vb[-1], vb, qb[:-1]
+        vb = vs[:-1]
+        return qq, vv, vs[-2], vb, vb[:-1]
+    qb, vb = qs[:-1], vs[:-1]
     full, qpad, split = frames_plan(qb, vb)
     prefix = full[:split]
     k = math.prod(full[split:])
