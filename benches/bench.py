@@ -404,6 +404,39 @@ def _per_call(frames: int, min_time: float, calls: int = 200) -> Dict[str, float
     return res
 
 
+def page_fault_floor(shapes, dtype, min_time: float) -> float:
+    """Seconds to allocate fresh arrays of these shapes and first-touch every 4 KiB page (one
+    write per page, from one thread): the floor under any call that returns new outputs."""
+
+    def touch():
+        for shape in shapes:
+            a = np.empty(shape, dtype).reshape(-1)
+            a[:: 4096 // a.itemsize] = 0
+
+    return best_time(touch, min_time, min_reps=3)
+
+
+def kernel_targets(frames: int, min_time: float) -> Dict[str, Dict[str, float]]:
+    """Issue-12 numbers at `frames` x 24 vectors per dtype: to_invariant with out= (GB/s of
+    bytes read + written) and the page-fault floor of the fresh outputs of
+    canonicalize_with_vectors."""
+    res = {}
+    for dtype in (np.float64, np.float32):
+        q, v = inputs(frames, dtype)
+        ov = np.empty_like(v)
+        qz = q[:, None]
+        t = best_time(
+            lambda qz=qz, v=v, ov=ov: dirinv.to_invariant(qz, v, up="z", out=ov),
+            min_time,
+            min_reps=3,
+        )
+        res[np.dtype(dtype).name] = {
+            "to_invariant_out_gb_per_s": (q.nbytes + 2 * v.nbytes) / t / 1e9,
+            "fresh_floor_s": page_fault_floor([q.shape, v.shape], dtype, min_time),
+        }
+    return res
+
+
 def overhead(min_time: float) -> Dict[str, float]:
     """Microseconds per call at 1 and 1000 frames (f64, 24 vectors, Z-up, facing +X):
     canonicalize_with_vectors through the public API (out= / fresh) and the raw binding,
@@ -485,7 +518,7 @@ def other_bench(module: str, quick: bool, notes: List[str]) -> Optional[List[dic
 # ----------------------------------------------------------------------------- targets
 
 
-def check_targets(rows, gbs, gbs2, ratio, ov, mem) -> List[dict]:
+def check_targets(rows, gbs, gbs2, ratio, ov, mem, kern, threads) -> List[dict]:
     """The speed targets, evaluated on this run's largest batch."""
     big = max(r["frames"] for r in rows)
 
@@ -499,11 +532,23 @@ def check_targets(rows, gbs, gbs2, ratio, ov, mem) -> List[dict]:
 
     for dt in ("float64", "float32"):
         o, f = row("dirinv out=", dt), row("dirinv fresh", dt)
+        k = kern[dt]
+        for name, g in (
+            ("canonicalize_with_vectors", o["gb_per_s"]),
+            ("to_invariant", k["to_invariant_out_gb_per_s"]),
+        ):
+            add(
+                f"{dt} {name} out= >= 85% of {threads}-thread memcpy",
+                f"{g:.1f} GB/s = {100 * g / gbs2:.0f}% of {gbs2:.1f} GB/s "
+                f"({100 * g / gbs:.0f}% of 1-thread memcpy)",
+                g >= 0.85 * gbs2,
+            )
+        floor = o["seconds"] + k["fresh_floor_s"]
         add(
-            f"{dt} out= >= 80% of memcpy",
-            f"{o['gb_per_s']:.1f} GB/s = {100 * o['of_memcpy']:.0f}% of 1-thread memcpy "
-            f"({100 * o['gb_per_s'] / gbs2:.0f}% of 2-thread memcpy)",
-            o["of_memcpy"] >= 0.8,
+            f"{dt} fresh <= 1.1x (out= + page-fault floor)",
+            f"{f['seconds'] * 1e3:.1f} ms vs {o['seconds'] * 1e3:.1f} + "
+            f"{k['fresh_floor_s'] * 1e3:.1f} ms = {f['seconds'] / floor:.2f}x",
+            f["seconds"] <= 1.1 * floor,
         )
         x = row("numpy", dt)["seconds"] / o["seconds"]
         add(f"{dt} out= >= 20x numpy", f"{x:.1f}x", x >= 20)
@@ -580,10 +625,12 @@ def main(argv: Optional[List[str]] = None) -> int:
     )
 
     gbs = memcpy_gbs((512 if quick else 1024) << 20, 0.2 if quick else 1.0)
-    gbs2 = memcpy_gbs((512 if quick else 1024) << 20, 0.2 if quick else 1.0, threads=2)
+    threads = max(2, dirinv.get_num_threads())
+    gbs2 = memcpy_gbs((512 if quick else 1024) << 20, 0.2 if quick else 1.0, threads=threads)
     print(
         f"memcpy (np.copyto of {512 if quick else 1024} MiB, read + write): {gbs:.1f} GB/s with "
-        f"1 thread (the reference of every %memcpy below), {gbs2:.1f} GB/s with 2 threads\n"
+        f"1 thread (the reference of every %memcpy below), {gbs2:.1f} GB/s with {threads} "
+        "threads (the reference of the kernel targets)\n"
     )
 
     agree = check_agreement(notes)
@@ -623,6 +670,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         + ", ".join(f"{k} {x:.2f}" for k, x in ratio.items())
     )
     big = max(sizes)
+    kern = kernel_targets(big, 0.05 if quick else 0.5)
     for dt in ("float64", "float32"):
         o = next(
             r for r in rows if (r["impl"], r["frames"], r["dtype"]) == ("dirinv out=", big, dt)
@@ -633,7 +681,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         out_mb = o["gb_per_s"] * o["seconds"] / 2 * 1e3
         print(
             f"page faults of fresh outputs, {dt} T={big}: fresh - out= = "
-            f"{(f['seconds'] - o['seconds']) * 1e3:.1f} ms for {out_mb:.0f} MB of new output"
+            f"{(f['seconds'] - o['seconds']) * 1e3:.1f} ms for {out_mb:.0f} MB of new output; "
+            f"the floor (allocate + first touch, 1 thread) "
+            f"{kern[dt]['fresh_floor_s'] * 1e3:.1f} ms; "
+            f"to_invariant out= {kern[dt]['to_invariant_out_gb_per_s']:.1f} GB/s"
         )
 
     ov = overhead(0.05 if quick else 0.3)
@@ -651,7 +702,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         f"{mem['tracemalloc_peak_gb']:.3f} GB, {mem['seconds'] * 1e3:.0f} ms [{mem['method']}]"
     )
 
-    targets = check_targets(rows, gbs, gbs2, ratio, ov, mem)
+    targets = check_targets(rows, gbs, gbs2, ratio, ov, mem, kern, threads)
     print(f"\ntargets at the largest batch (T = {big}):")
     for t in targets:
         print(f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {t['value']}")
@@ -689,6 +740,8 @@ def main(argv: Optional[List[str]] = None) -> int:
                     "machine": info,
                     "memcpy_gb_per_s": gbs,
                     "memcpy_2_threads_gb_per_s": gbs2,
+                    "memcpy_threads": threads,
+                    "kernel": kern,
                     "agreement": agree,
                     "workload_a": rows,
                     "f32_over_f64_frames_per_s": ratio,

@@ -9,7 +9,7 @@ use super::rows::{
 };
 use super::scalar::{yaw_cs, yaw_quat_of, yaw_rotate, BLOCK};
 #[cfg(target_arch = "x86_64")]
-use super::simd::rotate_rows;
+use super::simd::{prefetch_head, rotate_rows};
 use super::stream::{stream_copy, stream_fence, STREAM_BYTES};
 use crate::error::Result;
 use crate::par::{for_row_chunks, for_row_chunks2};
@@ -262,6 +262,10 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
             let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
             slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan)
         };
+        #[cfg(target_arch = "x86_64")]
+        if fused.is_some() {
+            prefetch_head(vblk);
+        }
         if special || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
             let bad = slow(oq.as_deref_mut(), ov);
             if bad.is_some() {

@@ -48,6 +48,20 @@ pub(super) unsafe fn rotate_rows<T: Real, const Z: bool>(
     }
 }
 
+/// Asks for the first [`x86::PREFETCH`] bytes of `xs` (the next block's vectors), so they
+/// arrive while the block's yaws are computed; the row pass then keeps that far ahead.
+#[cfg(target_arch = "x86_64")]
+#[inline(always)]
+pub(super) fn prefetch_head<T>(xs: &[T]) {
+    use core::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
+    let bytes = core::mem::size_of_val(xs).min(x86::PREFETCH);
+    let p = xs.as_ptr().cast::<i8>();
+    for off in (0..bytes).step_by(64) {
+        // SAFETY: a prefetch never faults; the address is inside `xs`; SSE is baseline.
+        unsafe { _mm_prefetch::<_MM_HINT_T0>(p.wrapping_add(off)) };
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 /// A row the registers do not cover (the first and last rows of the whole buffer, whose
 /// shifted loads would leave it), or the tail of a row past its last whole period: the
@@ -85,7 +99,7 @@ mod x86 {
     }
 
     /// How far ahead (bytes) the row pass asks for its input.
-    const PREFETCH: usize = 1024;
+    pub(super) const PREFETCH: usize = 1024;
 
     macro_rules! rows_impl {
         (
