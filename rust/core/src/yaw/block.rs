@@ -246,6 +246,7 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
     // With `stream` and no fused pass, each block's vectors are rotated into this L1-sized
     // scratch and then copied out with non-temporal stores (no read-for-ownership of the
     // output lines).
+    let mut qscratch = [T::ZERO; 4 * BLOCK];
     let mut scratch = if stream {
         vec![T::ZERO; BLOCK * stride]
     } else {
@@ -275,8 +276,14 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         }
         if let Some(oq) = oq.as_deref_mut() {
             let orows = &mut oq[4 * b0..4 * (b0 + n)];
-            for (i, o) in orows.chunks_exact_mut(4).enumerate().take(BLOCK) {
+            // Streamed too when the vectors are: through an L1 scratch, no read of the
+            // output lines.
+            let target = if stream { &mut qscratch[..4 * n] } else { &mut *orows };
+            for (i, o) in target.chunks_exact_mut(4).enumerate().take(BLOCK) {
                 write_parts(o, [b.x[i], b.y[i], b.z[i], b.w[i]], SF);
+            }
+            if stream {
+                stream_copy(&qscratch[..4 * n], orows);
             }
         }
         if k == 0 {
