@@ -272,6 +272,13 @@ fn streamed_outputs_equal_cached_ones() {
         to_invariant(q, v, k, &d, conv, &mut small).unwrap();
         assert_eq!(&big[1 + stride * r0..1 + stride * (r0 + n)], &small[..]);
     }
+    // The fused call streams its canonical quaternions too; `canonicalize` alone (small
+    // output) does not: the same values.
+    let mut oq = vec![0.0; 4 * frames + 1];
+    canonicalize_with_vectors(&quat, &vecs, k, &d, conv, &mut oq[1..], &mut big[1..]).unwrap();
+    let mut cq = vec![0.0; 4 * frames];
+    canonicalize(&quat, &d, conv, &mut cq).unwrap();
+    assert_eq!(&oq[1..], &cq[..]);
 }
 
 #[test]
