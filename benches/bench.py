@@ -214,59 +214,10 @@ def _torch_fns() -> Dict[str, Any]:
     if _TORCH_FNS is not None:
         return _TORCH_FNS
     torch = _torch()
-
-    def quat_mul(a, b):
-        shape = a.shape
-        a = a.reshape(-1, 4)
-        b = b.reshape(-1, 4)
-        x1, y1, z1, w1 = a[:, 0], a[:, 1], a[:, 2], a[:, 3]
-        x2, y2, z2, w2 = b[:, 0], b[:, 1], b[:, 2], b[:, 3]
-        ww = (z1 + x1) * (x2 + y2)
-        yy = (w1 - y1) * (w2 + z2)
-        zz = (w1 + y1) * (w2 - z2)
-        xx = ww + yy + zz
-        qq = 0.5 * (xx + (z1 - x1) * (x2 - y2))
-        w = qq - ww + (z1 - y1) * (y2 - z2)
-        x = qq - xx + (x1 + w1) * (x2 + w2)
-        y = qq - yy + (w1 - x1) * (y2 + z2)
-        z = qq - zz + (z1 + y1) * (w2 - x2)
-        return torch.stack([x, y, z, w], dim=-1).view(shape)
-
-    def quat_rotate(q, v):
-        shape = q.shape
-        q_w = q[:, -1]
-        q_vec = q[:, :3]
-        a = v * (2.0 * q_w**2 - 1.0).unsqueeze(-1)
-        b = torch.cross(q_vec, v, dim=-1) * q_w.unsqueeze(-1) * 2.0
-        c = q_vec * torch.bmm(q_vec.view(shape[0], 1, 3), v.view(shape[0], 3, 1)).squeeze(-1) * 2.0
-        return a + b + c
-
-    def normalize(x, eps: float = 1e-9):
-        return x / x.norm(p=2, dim=-1).clamp(min=eps, max=None).unsqueeze(-1)
-
-    def quat_from_angle_axis(angle, axis):
-        theta = (angle / 2).unsqueeze(-1)
-        xyz = normalize(axis) * theta.sin()
-        w = theta.cos()
-        return normalize(torch.cat([xyz, w], dim=-1))
-
-    def calc_heading_quat_inv(q):
-        ref_dir = torch.zeros_like(q[..., 0:3])
-        ref_dir[..., 0] = 1
-        rot_dir = quat_rotate(q, ref_dir)
-        heading = torch.atan2(rot_dir[..., 1], rot_dir[..., 0])
-        axis = torch.zeros_like(q[..., 0:3])
-        axis[..., 2] = 1
-        return quat_from_angle_axis(-heading, axis)
-
-    def observe(root_rot, local_body_pos):
-        heading_rot = calc_heading_quat_inv(root_rot)
-        root_rot_obs = quat_mul(heading_rot, root_rot)
-        t, j = local_body_pos.shape[0], local_body_pos.shape[1]
-        flat_heading = heading_rot.unsqueeze(-2).repeat((1, j, 1)).view(t * j, 4)
-        flat_pos = local_body_pos.reshape(t * j, 3)
-        local = quat_rotate(flat_heading, flat_pos).view(t, j, 3)
-        return root_rot_obs, local
+    # The one copy of their code, in benches/bench_torch.py (section (e) runs it too).
+    if str(HERE) not in sys.path:
+        sys.path.insert(0, str(HERE))
+    from bench_torch import their_observe as observe
 
     # Eager: the TorchScript versions (IsaacGym decorates these with torch.jit.script) spend
     # tens of ms per call re-profiling for many calls after each new shape, which would

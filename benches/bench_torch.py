@@ -87,9 +87,9 @@ def their_heading_quat_inv(q: torch.Tensor) -> torch.Tensor:
     half = (-their_heading(q) / 2).unsqueeze(-1)
     axis = torch.zeros_like(q[:, :3])
     axis[:, 2] = 1.0
-    xyz = axis / axis.norm(dim=-1, keepdim=True).clamp(min=1e-9) * half.sin()
+    xyz = axis / axis.norm(p=2, dim=-1, keepdim=True).clamp(min=1e-9) * half.sin()
     quat = torch.cat([xyz, half.cos()], dim=-1)
-    return quat / quat.norm(dim=-1, keepdim=True).clamp(min=1e-9)
+    return quat / quat.norm(p=2, dim=-1, keepdim=True).clamp(min=1e-9)
 
 
 def their_observe(q: torch.Tensor, v: torch.Tensor):
