@@ -1,6 +1,7 @@
 //! The optimum over the whole sphere: the inradius of `conv{+-p_t}`, through an exact
 //! incremental hull certified against every frame.
 
+use super::cover::{expected_clearance, spread};
 use super::hull::Hull;
 use super::tree::Tree;
 use super::{argmax, evaluate, finish, Found, UpPoints};
@@ -17,9 +18,13 @@ const COPLANAR: f64 = 1e-12;
 const NEEDLE: f64 = 1e-3;
 /// A frame beyond a hull facet by less than this (in `|r . p|`) does not refute it; covers
 /// the 8e-13 quantisation of the hull's predicates.
-const VIOLATION: f64 = 4e-12;
+pub(super) const VIOLATION: f64 = 4e-12;
 /// Frames (with their antipodes) seeding the exact hull, spread along the tree's curve.
 const SEEDS: usize = 64;
+/// From this many frames on, a clip whose seed hull's nearest facet normal has a clearance
+/// below [`SPREAD_RATIO`] times [`expected_clearance`] tries the covering filter first.
+const SPREAD_MIN: usize = 20_000;
+const SPREAD_RATIO: f64 = 4.0;
 
 /// What kind of clip [`exact`] met.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -96,6 +101,11 @@ fn perpendicular(a: [f64; 3], prefer: &[[f64; 3]; 2]) -> [f64; 3] {
 /// # Errors
 /// [`Error::Invalid`] for an empty clip.
 pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
+    exact_with(p, prefer, SPREAD_MIN)
+}
+
+/// [`exact`], trying the covering filter from `spread_min` frames on.
+pub(super) fn exact_with(p: &UpPoints, prefer: [[f64; 3]; 2], spread_min: usize) -> Result<Exact> {
     let n = p.len();
     if n == 0 {
         return Err(Error::Invalid("the clip has no frames".into()));
@@ -147,6 +157,19 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
         hull.insert(v, (t, false), None);
         hull.insert(neg(v), (t, true), None);
     }
+    let needle = (s2.sqrt() < NEEDLE).then(|| perpendicular(a, &prefer));
+    if n >= spread_min {
+        if let Some(top) = hull.nearest_facet() {
+            let first = tree
+                .max_abs_dot(hull.facets[top as usize].n, f64::INFINITY)
+                .map_or(1.0, |x| x.0);
+            if first.min(1.0).acos() < SPREAD_RATIO * expected_clearance(n) {
+                if let Some((h, f)) = spread(&tree, p)? {
+                    return polish(p, &tree, &h, f, needle, &prefer);
+                }
+            }
+        }
+    }
     let mut f;
     let mut guard = 0usize;
     // The refuted facet whose normal scored best: the answer if none can be certified.
@@ -191,7 +214,20 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
             break;
         }
     }
-    // Polish: the plane through the facet's original (unquantised) vertices.
+    polish(p, &tree, &hull, f, needle, &prefer)
+}
+
+/// The answer from certified facet `f` of `hull`: the best of the plane through its original
+/// (unquantised) vertices, its stored normal and (for a needle-thin clip) `needle`.
+fn polish(
+    p: &UpPoints,
+    tree: &Tree,
+    hull: &Hull,
+    f: u32,
+    needle: Option<[f64; 3]>,
+    prefer: &[[f64; 3]; 2],
+) -> Result<Exact> {
+    let neg = |v: [f64; 3]| scale(v, -1.0);
     let fa = hull.facets[f as usize];
     let vert = |k: usize| {
         let (t, s) = hull.label[fa.v[k] as usize];
@@ -205,10 +241,9 @@ pub fn exact(p: &UpPoints, prefer: [[f64; 3]; 2]) -> Result<Exact> {
     let (va, vb, vc) = (vert(0), vert(1), vert(2));
     let sub = |x: [f64; 3], y: [f64; 3]| [x[0] - y[0], x[1] - y[1], x[2] - y[2]];
     let mut best: Option<(f64, [f64; 3], usize)> = None;
-    let needle = (s2.sqrt() < NEEDLE).then(|| perpendicular(a, &prefer));
     let cands = [unit(cross(sub(vb, va), sub(vc, va))), Some(fa.n), needle];
     for r in cands.into_iter().flatten() {
-        let r = orient_sign(r, &prefer);
+        let r = orient_sign(r, prefer);
         if let Some((m, t)) = tree.max_abs_dot(r, f64::INFINITY) {
             if best.is_none_or(|b| m < b.0) {
                 best = Some((m, r, t as usize));

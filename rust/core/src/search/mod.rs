@@ -23,11 +23,14 @@
 //! - [`auto`]: the paper's policy: the facing axis if its clearance reaches the threshold,
 //!   else the lateral axis, else the exact optimum.
 
+mod cells;
 mod clips;
+mod cover;
 mod exact;
 mod grid;
 mod hull;
 mod lattice;
+mod local;
 mod points;
 mod tree;
 
@@ -223,3 +226,5 @@ pub fn report(
 
 #[cfg(test)]
 mod tests;
+#[cfg(test)]
+mod tests_spread;

@@ -5,16 +5,16 @@ use crate::vec3::scale;
 use crate::yaw::{Conventions, OnInvalid, Up};
 
 /// SplitMix64: a tiny deterministic generator for test data.
-struct Rng(u64);
+pub(super) struct Rng(pub(super) u64);
 impl Rng {
-    fn next(&mut self) -> f64 {
+    pub(super) fn next(&mut self) -> f64 {
         self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
         let mut z = self.0;
         z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
         z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
         ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
     }
-    fn normal3(&mut self) -> [f64; 3] {
+    pub(super) fn normal3(&mut self) -> [f64; 3] {
         loop {
             let v = [
                 2.0 * self.next() - 1.0,
@@ -29,7 +29,7 @@ impl Rng {
     }
 }
 
-fn random_points(seed: u64, n: usize, squash: f64) -> UpPoints {
+pub(super) fn random_points(seed: u64, n: usize, squash: f64) -> UpPoints {
     let mut rng = Rng(seed);
     let v: Vec<[f64; 3]> = (0..n)
         .map(|_| {
@@ -209,7 +209,7 @@ fn auto_policy() {
 #[test]
 #[ignore]
 fn timing_exact() {
-    for (n, squash) in [(100_000, 1.0), (300_000, 1.0), (1_000_000, 0.2)] {
+    for (n, squash) in [(100_000, 1.0), (1_000_000, 1.0), (1_000_000, 0.2)] {
         let p = random_points(11, n, squash);
         let t0 = std::time::Instant::now();
         let e = exact(&p, [[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]).unwrap();

@@ -292,6 +292,38 @@ impl Tree {
     }
 }
 
+impl Tree {
+    /// Calls `f(i)` for every position `i` (an index of [`Tree::x`], in curve order) whose
+    /// point has `|r . p| >= c`. Cones are pruned with [`MARGIN`] to spare, so no such point
+    /// is missed; a few points just below `c` may be reported too.
+    pub(crate) fn within<F: FnMut(usize)>(&self, r: [f64; 3], c: f64, mut f: F) {
+        let n = self.len();
+        let mut stack: [usize; 128] = [0; 128];
+        let mut sp = 1;
+        stack[0] = 1;
+        while sp > 0 {
+            sp -= 1;
+            let k = stack[sp];
+            if self.bound(k, r) < c {
+                continue;
+            }
+            if k >= self.base {
+                let j = k - self.base;
+                for i in j * LEAF..((j + 1) * LEAF).min(n) {
+                    let d = (r[0] * self.x[i] + r[1] * self.y[i] + r[2] * self.z[i]).abs();
+                    if d >= c - MARGIN {
+                        f(i);
+                    }
+                }
+                continue;
+            }
+            stack[sp] = 2 * k;
+            stack[sp + 1] = 2 * k + 1;
+            sp += 2;
+        }
+    }
+}
+
 #[cfg(test)]
 thread_local! {
     /// Leaves visited by the last query on this thread (tests only).
