@@ -10,7 +10,6 @@
 
 use rayon::prelude::*;
 
-use super::UpPoints;
 use crate::vec3::{cube_face, dot, scale, unit};
 
 /// Above this many frames the binning runs in parallel.
@@ -18,6 +17,8 @@ const PAR: usize = 1 << 16;
 /// Added to [`Cells::radius`]: covers the rounding of the cell of a direction, of centres
 /// and of corner angles (all near 1e-15).
 pub(crate) const SLACK: f64 = 1e-9;
+/// How far outside its cell a frame may be binned (the rounding of `u / m`, with room).
+pub(crate) const BIN_SLACK: f64 = 1e-7;
 
 pub(crate) struct Cells {
     /// Cells per face side.
@@ -28,6 +29,11 @@ pub(crate) struct Cells {
     pub(crate) pts: Vec<[f64; 3]>,
     /// `tan` of each cell's centre angle, per index along a side.
     mid: Vec<f64>,
+    /// `tan` of the cell edges' angles: `side + 1` values from -1 to 1.
+    edge: Vec<f64>,
+    /// Per `2 side` equal steps of `x` in [-1, 1], the index of the cell holding the step's
+    /// start (a cell spans at least 0.8 steps, so the answer is at most one cell further).
+    guess: Vec<u32>,
     /// Largest angle from a cell's centre to a direction of the cell, plus [`SLACK`].
     pub(crate) radius: f64,
 }
@@ -54,23 +60,37 @@ fn others(axis: usize) -> (usize, usize) {
 }
 
 impl Cells {
-    /// Bins every frame of `p` into `3 * side^2` cells (`side >= 1`).
-    pub(crate) fn build(p: &UpPoints, side: usize) -> Cells {
+    /// Bins every point `(x[k], y[k], z[k])` (unit vectors; a spatially coherent order, such
+    /// as the tree's, keeps the binning cache-friendly) into `3 * side^2` cells (`side >= 1`).
+    pub(crate) fn build(x: &[f64], y: &[f64], z: &[f64], side: usize) -> Cells {
         let side = side.max(1);
         let cells = 3 * side * side;
         let edge = |k: usize| core::f64::consts::FRAC_PI_4 * (2.0 * k as f64 / side as f64 - 1.0);
         let mid: Vec<f64> = (0..side)
             .map(|k| ((edge(k) + edge(k + 1)) * 0.5).tan())
             .collect();
+        let mut tan_edge: Vec<f64> = (0..=side).map(|k| edge(k).tan()).collect();
+        (tan_edge[0], tan_edge[side]) = (-1.0, 1.0);
+        let steps = 2 * side;
+        let mut guess = Vec::with_capacity(steps);
+        let mut i = 0;
+        for b in 0..steps {
+            let x = -1.0 + 2.0 * b as f64 / steps as f64;
+            while i + 1 < side && x >= tan_edge[i + 1] {
+                i += 1;
+            }
+            guess.push(i as u32);
+        }
         let mut grid = Cells {
             side,
             start: Vec::new(),
             pts: Vec::new(),
             mid,
+            edge: tan_edge.clone(),
+            guess,
             radius: 0.0,
         };
         // Every face has the same cells; by symmetry one quadrant is enough.
-        let tan_edge: Vec<f64> = (0..=side).map(|k| edge(k).tan()).collect();
         let mut lowest = 1.0f64;
         for i in 0..side.div_ceil(2) {
             for j in i..side.div_ceil(2) {
@@ -83,8 +103,9 @@ impl Cells {
             }
         }
         grid.radius = lowest.clamp(-1.0, 1.0).acos() + SLACK;
-        let n = p.len();
-        let cell_of = |t: usize| grid.cell(p.get(t)) as u32;
+        let n = x.len();
+        let get = |t: usize| [x[t], y[t], z[t]];
+        let cell_of = |t: usize| grid.bin(get(t)) as u32;
         let cell: Vec<u32> = if n > PAR {
             (0..n)
                 .into_par_iter()
@@ -105,7 +126,7 @@ impl Cells {
         let mut pts = vec![[0.0; 3]; n];
         for (t, &c) in cell.iter().enumerate() {
             let k = &mut fill[c as usize];
-            pts[*k as usize] = positive(p.get(t)).1;
+            pts[*k as usize] = positive(get(t)).1;
             *k += 1;
         }
         grid.start = start;
@@ -129,8 +150,40 @@ impl Cells {
         (axis, k(q[o1]), k(q[o2]))
     }
 
-    /// The cell of the line of a unit direction `p` (of `p` or `-p`).
+    /// The index along a side of face coordinate `x = u / m` in [-1, 1]: the `i` with
+    /// `tan(edge i) <= x < tan(edge i + 1)`, from a table of guesses and the edges themselves
+    /// (no `atan`).
+    #[inline(always)]
+    fn index(&self, x: f64) -> usize {
+        let k = self.guess.len();
+        let b = (((x + 1.0) * 0.5 * k as f64).max(0.0) as usize).min(k - 1);
+        let mut i = self.guess[b] as usize;
+        while i > 0 && x < self.edge[i] {
+            i -= 1;
+        }
+        while i + 1 < self.side && x >= self.edge[i + 1] {
+            i += 1;
+        }
+        i
+    }
+
+    /// The cell a frame is binned in (as [`Cells::cell`], through [`Cells::index`]).
     #[inline]
+    fn bin(&self, p: [f64; 3]) -> usize {
+        let a = [p[0].abs(), p[1].abs(), p[2].abs()];
+        let (axis, u, v, m) = if a[0] >= a[1] && a[0] >= a[2] {
+            (0, p[1], p[2], p[0])
+        } else if a[1] >= a[2] {
+            (1, p[0], p[2], p[1])
+        } else {
+            (2, p[0], p[1], p[2])
+        };
+        let inv = 1.0 / m;
+        (axis * self.side + self.index(u * inv)) * self.side + self.index(v * inv)
+    }
+
+    /// The cell of the line of a unit direction `p` (of `p` or `-p`).
+    #[cfg(test)]
     pub(crate) fn cell(&self, p: [f64; 3]) -> usize {
         self.sub(p, 1).0
     }

@@ -16,10 +16,11 @@
 //! open cells than the budget) returns `None`, leaving the answer to the certified
 //! refinement of [`super::exact`].
 //!
-//! Finding covering frames is the cheap part: with cells of radius below `rho_l / 2`, a cell
-//! holding a frame is covered by it; an empty cell looks at the frames binned in its 8
-//! neighbours on the same face; only the cells this leaves open (those near large empty
-//! caps, and a few at face edges) cost a tree query, and those still open are cut into
+//! Finding covering frames is the cheap part: each cell looks for a frame within
+//! `rho_l - s` of its centre among those binned in it, then ring by ring among those binned
+//! around it on the same face (with cells of radius below `rho_l / 2`, a cell's own frame
+//! does); only the cells this leaves open (those near large empty caps, and a few at face
+//! edges) cost a tree query, and those still open are cut into
 //! sub-cells ([`open_subcells`]) so that only frames near the few largest empty caps reach
 //! the hull. `rho_l` comes from the empty cells farthest from the binned frames, refined by
 //! a small local hull around each.
@@ -28,7 +29,7 @@ use std::collections::HashMap;
 
 use rayon::prelude::*;
 
-use super::cells::{Cells, SLACK};
+use super::cells::{Cells, BIN_SLACK, SLACK};
 use super::exact::VIOLATION;
 use super::hull::Hull;
 use super::local::{hull_of, local_best, open_subcells, score, SUB};
@@ -41,12 +42,12 @@ use crate::vec3::dot;
 const RINGS: usize = 3;
 /// Cells whose centres seed the lower bound `rho_l`.
 const CANDIDATES: usize = 24;
-/// Cells per face side per radian of the expected clearance: a cell radius near a quarter of it.
-const SIDE_SCALE: f64 = 4.7;
+/// Cells per face side per radian of the expected clearance: a cell radius near a third of it.
+const SIDE_SCALE: f64 = 3.6;
 /// The cell radius aimed at, as a fraction of `rho_l`; a grid off by more than
 /// [`COARSE`] / [`FINE`] is rebuilt at this fraction (once).
-const AIM: f64 = 0.25;
-const COARSE: f64 = 0.4;
+const AIM: f64 = 0.33;
+const COARSE: f64 = 0.45;
 const FINE: f64 = 0.1;
 /// Open cells allowed per frame before the filter gives up (plus a fixed allowance).
 const OPEN_PER_FRAME: f64 = 1.0 / 64.0;
@@ -83,9 +84,52 @@ fn block(cells: &Cells, t: [f64; 3], (axis, i, j): (usize, usize, usize), r: usi
     m
 }
 
-/// Per row of cells, calls `f(c, axis, i, j)` on every empty cell, in parallel, and collects
-/// what it returns.
-fn empty_cells<T: Send, F: Fn(usize, (usize, usize, usize)) -> Option<T> + Sync>(
+/// The 8 neighbours of a cell, those sharing an edge first.
+const RING1: [(isize, isize); 8] = [
+    (0, 1),
+    (1, 0),
+    (0, -1),
+    (-1, 0),
+    (1, 1),
+    (1, -1),
+    (-1, 1),
+    (-1, -1),
+];
+
+/// Whether a frame binned within `RINGS` cells of `(axis, i, j)` on its face has
+/// `t . q > c`, looking ring by ring from the cell itself outwards.
+fn covered(cells: &Cells, t: [f64; 3], (axis, i, j): (usize, usize, usize), c: f64) -> bool {
+    let side = cells.side;
+    let hit = |a: usize, b: usize| {
+        cells
+            .points((axis * side + a) * side + b)
+            .iter()
+            .any(|q| dot(t, *q) > c)
+    };
+    if hit(i, j) {
+        return true;
+    }
+    for (da, db) in RING1 {
+        let (a, b) = (i.wrapping_add_signed(da), j.wrapping_add_signed(db));
+        if a < side && b < side && hit(a, b) {
+            return true;
+        }
+    }
+    for r in 2..=RINGS {
+        for a in i.saturating_sub(r)..(i + r + 1).min(side) {
+            for b in j.saturating_sub(r)..(j + r + 1).min(side) {
+                if a.abs_diff(i).max(b.abs_diff(j)) == r && hit(a, b) {
+                    return true;
+                }
+            }
+        }
+    }
+    false
+}
+
+/// Calls `f(c, (axis, i, j))` on every cell, row by row in parallel, and collects what it
+/// returns.
+fn each_cell<T: Send, F: Fn(usize, (usize, usize, usize)) -> Option<T> + Sync>(
     cells: &Cells,
     f: F,
 ) -> Vec<T> {
@@ -95,37 +139,50 @@ fn empty_cells<T: Send, F: Fn(usize, (usize, usize, usize)) -> Option<T> + Sync>
         .with_min_len(8)
         .flat_map_iter(|row| {
             let f = &f;
-            (0..side).filter_map(move |j| {
-                let c = row * side + j;
-                if cells.count(c) > 0 {
-                    return None;
-                }
-                f(c, (row / side, row % side, j))
-            })
+            (0..side).filter_map(move |j| f(row * side + j, (row / side, row % side, j)))
         })
         .collect()
 }
 
 /// The [`CANDIDATES`] empty cells farthest from the binned frames: among those whose 8
 /// neighbours are empty too (or among all empty cells when there are too few), ranked by the
-/// nearest frame of the first ring of neighbours that holds one and the ring after it.
+/// nearest frame of the first ring of neighbours that holds one (and the ring after it).
 fn candidates(cells: &Cells, all: bool) -> Vec<usize> {
-    let mut found = empty_cells(cells, |c, at| {
-        let t = cells.centre(at.0, at.1, at.2);
-        let mut m = block(cells, t, at, 1, f64::NEG_INFINITY);
-        if m > f64::NEG_INFINITY && !all {
-            return None;
-        }
-        let mut r = 2;
-        while m == f64::NEG_INFINITY && r <= RINGS {
-            m = block(cells, t, at, r, m);
-            if m > f64::NEG_INFINITY {
-                m = block(cells, t, at, r + 1, m);
-            }
-            r += 1;
-        }
-        Some((m, c))
-    });
+    let side = cells.side;
+    let mut found: Vec<(f64, usize)> = (0..cells.len() / side)
+        .into_par_iter()
+        .with_min_len(8)
+        .flat_map_iter(|row| {
+            let (axis, i) = (row / side, row % side);
+            let rows = i.saturating_sub(1)..(i + 2).min(side);
+            // Whether column `j` of the three rows around this one is empty.
+            let empty: Vec<bool> = (0..side)
+                .map(|j| {
+                    rows.clone()
+                        .all(|a| cells.count((axis * side + a) * side + j) == 0)
+                })
+                .collect();
+            (0..side).filter_map(move |j| {
+                let c = row * side + j;
+                let lonely = || (j.saturating_sub(1)..(j + 2).min(side)).all(|b| empty[b]);
+                if cells.count(c) > 0 || !(all || lonely()) {
+                    return None;
+                }
+                let at = (axis, i, j);
+                let t = cells.centre(axis, i, j);
+                let mut m = f64::NEG_INFINITY;
+                let mut r = 1;
+                while m == f64::NEG_INFINITY && r <= RINGS {
+                    m = block(cells, t, at, r, m);
+                    if m > f64::NEG_INFINITY && r > 1 {
+                        m = block(cells, t, at, r + 1, m);
+                    }
+                    r += 1;
+                }
+                Some((m, c))
+            })
+        })
+        .collect();
     let k = CANDIDATES.min(found.len());
     if k == 0 {
         return Vec::new();
@@ -142,7 +199,7 @@ fn sized_grid(tree: &Tree, p: &UpPoints) -> Result<Option<(Cells, f64)>> {
     let mut side = ((SIDE_SCALE / expected_clearance(n)).ceil() as usize).clamp(2, max_side);
     let mut rho_l = 0.0f64;
     for attempt in 0..2 {
-        let cells = Cells::build(p, side);
+        let cells = Cells::build(&tree.x, &tree.y, &tree.z, side);
         crate::interrupt::check()?;
         let mut cand = candidates(&cells, false);
         if cand.len() < CANDIDATES {
@@ -178,12 +235,15 @@ pub(crate) fn spread(tree: &Tree, p: &UpPoints) -> Result<Option<(Hull, u32)>> {
     let Some((cells, rho_l)) = sized_grid(tree, p)? else {
         return Ok(None);
     };
-    // Below `rho_l / 2` (COARSE), a cell's own frames cover it: only empty cells are tested.
     let c_cov = (rho_l - cells.radius - SLACK).cos();
-    let open = empty_cells(&cells, |c, at| {
+    // A cell's own frame is within `radius + BIN_SLACK` of its centre: it covers the cell.
+    let own_covers = 2.0 * cells.radius + BIN_SLACK + SLACK < rho_l;
+    let open = each_cell(&cells, |c, at| {
+        if own_covers && cells.count(c) > 0 {
+            return None;
+        }
         let t = cells.centre(at.0, at.1, at.2);
-        let covered = (1..=RINGS).any(|r| block(&cells, t, at, r, f64::NEG_INFINITY) > c_cov);
-        (!covered).then_some(c)
+        (!covered(&cells, t, at, c_cov)).then_some(c)
     });
     if open.len() as f64 > OPEN_MIN + OPEN_PER_FRAME * p.len() as f64 {
         return Ok(None);

@@ -23,7 +23,7 @@ pub(super) const VIOLATION: f64 = 4e-12;
 const SEEDS: usize = 64;
 /// From this many frames on, a clip whose seed hull's nearest facet normal has a clearance
 /// below [`SPREAD_RATIO`] times [`expected_clearance`] tries the covering filter first.
-const SPREAD_MIN: usize = 20_000;
+pub(super) const SPREAD_MIN: usize = 8_000;
 const SPREAD_RATIO: f64 = 4.0;
 
 /// What kind of clip [`exact`] met.

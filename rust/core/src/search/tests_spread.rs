@@ -3,7 +3,7 @@
 
 use super::cells::Cells;
 use super::cover::spread;
-use super::exact::exact_with;
+use super::exact::{exact_with, SPREAD_MIN};
 use super::tests::{random_points, Rng};
 use super::tree::Tree;
 use super::*;
@@ -149,7 +149,7 @@ fn every_direction_is_within_its_cells_radius() {
     let p = random_points(5, 100, 1.0);
     let mut rng = Rng(6);
     for side in [1, 2, 7, 64, 301] {
-        let cells = Cells::build(&p, side);
+        let cells = Cells::build(&p.x, &p.y, &p.z, side);
         assert_eq!(cells.pts.len(), 100);
         for _ in 0..2000 {
             let v = rng.normal3();
@@ -161,6 +161,32 @@ fn every_direction_is_within_its_cells_radius() {
             let (c4, sub) = cells.sub(v, 4);
             assert_eq!(c4, c);
             assert!(sub < 16);
+        }
+    }
+}
+
+#[test]
+#[ignore]
+fn timing_spread() {
+    let n = std::env::var("SPREAD_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1_000_000);
+    let p = random_points(11, n, 1.0);
+    for (what, min) in [
+        ("filter", 0),
+        ("refinement", usize::MAX),
+        ("default", SPREAD_MIN),
+    ] {
+        for _ in 0..3 {
+            let t0 = std::time::Instant::now();
+            let e = exact_with(&p, PREFER, min).unwrap();
+            let c = e.found.clearance;
+            eprintln!(
+                "n {n} {what}: {:?} clearance {c} hull {}",
+                t0.elapsed(),
+                e.hull_vertices
+            );
         }
     }
 }
