@@ -104,6 +104,20 @@ def test_exact_matches_convex_hull_on_random_clips(n, spread, seed):
     assert abs(np.linalg.norm(e.direction) - 1.0) < 1e-15
 
 
+@pytest.mark.parametrize("n,seed", [(9_000, 0), (30_000, 1), (100_000, 2), (100_000, 3)])
+def test_exact_matches_convex_hull_on_clips_spread_over_the_sphere(n, seed):
+    # Uniformly random rotations: p_t cover the sphere and the optimum is a tiny empty cap.
+    # The covering filter certifies most of the sphere without a hull, so the hull it
+    # certifies the answer on holds a handful of frames, not a net of the sphere.
+    q = np.random.default_rng(seed).normal(size=(n, 4))
+    e = dirinv.motion_direction(q)
+    assert e.case == "general"
+    assert abs(e.clearance - _hull_clearance(q)) < 1e-9
+    flat = q.ravel()
+    ((res,),) = _core.search_clips([flat], "y", False, "exact", 0, [1.0, 0, 0], [0, 0, 1.0], 0.1)
+    assert res.clearance == e.clearance and res.hull_vertices < 1000
+
+
 def test_exact_on_a_long_smooth_clip():
     # A slow smooth motion at a high frame rate: hull facets between consecutive frames are
     # slivers, whose normals must stay accurate.
@@ -307,7 +321,8 @@ def test_list_input_equals_per_clip_calls(clips):
 def test_results_identical_with_one_and_many_threads(clips):
     rng = np.random.default_rng(5)
     big = random_quat(rng, 200_000, 0.3)
-    batch = [big] + [q[:, [1, 2, 3, 0]] for q in clips.values()]
+    spread = rng.normal(size=(200_000, 4))  # the covering filter's clips
+    batch = [big, spread] + [q[:, [1, 2, 3, 0]] for q in clips.values()]
     runs = []
     try:
         for threads in (1, 2, 4):
@@ -316,6 +331,7 @@ def test_results_identical_with_one_and_many_threads(clips):
                 [
                     dirinv.motion_direction(big, method="grid"),
                     dirinv.motion_direction(big, method="exact"),
+                    dirinv.motion_direction(spread, method="exact"),
                     *dirinv.motion_direction(batch, method="auto"),
                 ]
             )

@@ -14,7 +14,9 @@ directions of large clearance:
   :func:`fibonacci_sphere`, in Rust (no ``arccos`` in the loop, ``+-r`` symmetry, candidates
   in parallel, exact early abandonment, ties to the lowest lattice index).
 - ``method="exact"``: the optimum over the whole sphere, the inradius of
-  ``conv{+-p_t}`` (an exact-predicate convex hull of a certified subset of the frames).
+  ``conv{+-p_t}`` (an exact-predicate convex hull of a certified subset of the frames; on
+  clips spread over the sphere, a cube-map covering filter first rules out most directions,
+  so the hull holds only the frames near the few largest empty caps).
 - ``method="auto"``: the paper's policy: the facing axis if its clearance reaches
   ``min_clearance``, else the lateral axis, else the exact optimum.
 

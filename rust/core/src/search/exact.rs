@@ -1,5 +1,6 @@
 //! The optimum over the whole sphere: the inradius of `conv{+-p_t}`, through an exact
-//! incremental hull certified against every frame.
+//! incremental hull certified against every frame, after the covering filter
+//! ([`super::cover`]) on clips that spread over the sphere.
 
 use super::cover::{expected_clearance, spread};
 use super::hull::Hull;
@@ -55,7 +56,8 @@ impl Case {
 pub struct Exact {
     pub found: Found,
     pub case: Case,
-    /// Vertices of the certified hull (0 for the degenerate cases).
+    /// Vertices of the hull the answer was certified on: the refinement's, or the covering
+    /// filter's (built on the frames near the open cells only); 0 for the degenerate cases.
     pub hull_vertices: usize,
 }
 

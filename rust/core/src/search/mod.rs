@@ -19,7 +19,11 @@
 //!   normal of the facet of `K` nearest the origin. An exact-predicate incremental hull of a
 //!   small subset of `{+-p_t}` is grown until its nearest facet has no frame beyond it
 //!   (checked against every frame through the tree), so the answer is certified on the full
-//!   set while the hull stays small. Degenerate clips are handled apart (see [`Case`]).
+//!   set while the hull stays small. On clips whose frames spread over the sphere that
+//!   subset would have to be a net of the whole sphere; there a covering filter (`cover`)
+//!   first certifies, cell by cell of a cube-map grid, that most directions cannot beat a
+//!   clearance already found, and the hull is built only on the frames near the few cells
+//!   left open. Degenerate clips are handled apart (see [`Case`]).
 //! - [`auto`]: the paper's policy: the facing axis if its clearance reaches the threshold,
 //!   else the lateral axis, else the exact optimum.
 
