@@ -1,29 +1,29 @@
 //! The exact optimum of a clip whose frames spread over the sphere, through a certified
-//! covering filter, so that the exact hull is built on a few hundred frames instead of a net
+//! covering filter, so that the exact hull is built on a few dozen frames instead of a net
 //! of the whole sphere.
 //!
 //! With `d(r) = min_t angle(r, +-p_t)` (the clearance) and any direction's clearance
 //! `rho_l <= rho* = max d`: a cell `T` of [`Cells`] with centre `t` and radius `s` (every
 //! direction of `T` within `s` of `t`) holds no direction better than `rho_l` as soon as some
 //! frame is within `rho_l - s` of `t` (then `d < rho_l` all over `T`). Cells not covered so
-//! are *open*; for an open cell, every direction `r` of it has all its nearest frames within
-//! `d(t) + 2 s` of `t` (as `d(r) <= d(t) + s`), and they are gathered exactly through the
-//! tree. On the union `Q` of these frames, `max_Q |r . q| = max_t |r . p_t|` for every `r` in
-//! an open cell, and the optimum `r*` (in an open cell, as `d(r*) >= rho_l`) is the normal of
-//! a facet of `conv{+-Q}` whose vertices are its nearest frames. So the facet of `conv{+-Q}`
-//! nearest the origin among those whose normal lies in an open cell is the optimum; it is
-//! still checked against every frame, and any doubt (a refuted facet, a degenerate `Q`, more
-//! open cells than the budget) returns `None`, leaving the answer to the certified
-//! refinement of [`super::exact`].
+//! are *open*; each is cut into sub-cells tested the same way with the exact `d` of their
+//! centres ([`open_subcells`]). For a sub-cell left open, with centre `u` and radius `r`,
+//! every direction of it has all its nearest frames within `d(u) + 2 r` of `u` (as
+//! `d <= d(u) + r` there), and they are gathered exactly through the tree. On the union `Q`
+//! of these frames, `max_Q |r . q| = max_t |r . p_t|` for every `r` in an open sub-cell, and
+//! the optimum `r*` (in an open sub-cell, as `d(r*) >= rho_l`) is the normal of a facet of
+//! `conv{+-Q}` whose vertices are its nearest frames. So the facet of `conv{+-Q}` nearest
+//! the origin among those whose normal lies in an open sub-cell is the optimum; it is still
+//! checked against every frame, and any doubt (a refuted facet, a degenerate `Q`, more open
+//! cells than the budget, a grid that does not fit `rho_l`) returns `None`, leaving the
+//! answer to the certified refinement of [`super::exact`].
 //!
 //! Finding covering frames is the cheap part: each cell looks for a frame within
 //! `rho_l - s` of its centre among those binned in it, then ring by ring among those binned
 //! around it on the same face (with cells of radius below `rho_l / 2`, a cell's own frame
-//! does); only the cells this leaves open (those near large empty caps, and a few at face
-//! edges) cost a tree query, and those still open are cut into
-//! sub-cells ([`open_subcells`]) so that only frames near the few largest empty caps reach
-//! the hull. `rho_l` comes from the empty cells farthest from the binned frames, refined by
-//! a small local hull around each.
+//! does); only the cells this leaves open (near large empty caps, and a few at face edges)
+//! cost tree queries. `rho_l` comes from the empty cells farthest from the binned frames,
+//! refined by a small local hull around each.
 
 use std::collections::HashMap;
 

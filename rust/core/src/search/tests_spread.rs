@@ -190,3 +190,25 @@ fn timing_spread() {
         }
     }
 }
+
+/// Many more clips than the unit tests, in release: `cargo test --release -p dirinv-core
+/// --lib stress_filter -- --ignored --nocapture`.
+#[test]
+#[ignore]
+fn stress_filter() {
+    let mut used = 0;
+    for seed in 0..60u64 {
+        let n = [8_000, 30_000, 100_000, 250_000][seed as usize % 4];
+        let squash = [1.0, 1.0, 0.7, 0.4][(seed as usize / 4) % 4];
+        let p = random_points(9000 + seed, n, squash);
+        let (want, got) = both(&p);
+        assert!(
+            (want.found.clearance - got.found.clearance).abs() < 1e-12,
+            "seed {seed} n {n} squash {squash}: {} vs {}",
+            got.found.clearance,
+            want.found.clearance
+        );
+        used += usize::from(got.hull_vertices < want.hull_vertices);
+    }
+    eprintln!("the filter answered {used} of 60 clips");
+}
