@@ -160,6 +160,9 @@ pub(super) fn exact_with(p: &UpPoints, prefer: [[f64; 3]; 2], spread_min: usize)
         hull.insert(neg(v), (t, true), None);
     }
     let needle = (s2.sqrt() < NEEDLE).then(|| perpendicular(a, &prefer));
+    // The seed hull's nearest facet normal, scored on every frame, is a clearance the clip
+    // reaches: far above that of uniform frames (a wide empty cap, as in mocap), the
+    // refinement is quick and the filter's grid would be too fine; near it, the filter runs.
     if n >= spread_min {
         if let Some(top) = hull.nearest_facet() {
             let first = tree
