@@ -355,35 +355,42 @@ def _per_call(frames: int, min_time: float, calls: int = 200) -> Dict[str, float
     return res
 
 
-def page_fault_floor(shapes, dtype, min_time: float) -> float:
-    """Seconds to allocate fresh arrays of these shapes and first-touch every 4 KiB page (one
-    write per page, from one thread): the floor under any call that returns new outputs."""
-
-    def touch():
-        for shape in shapes:
-            a = np.empty(shape, dtype).reshape(-1)
-            a[:: 4096 // a.itemsize] = 0
-
-    return best_time(touch, min_time, min_reps=3)
+def page_fault_floor(shapes, dtype) -> None:
+    """Allocates fresh arrays of these shapes and first-touches every 4 KiB page (one write
+    per page, from one thread): timed, the floor under any call that returns new outputs."""
+    for shape in shapes:
+        a = np.empty(shape, dtype).reshape(-1)
+        a[:: 4096 // a.itemsize] = 0
 
 
-def kernel_targets(frames: int, min_time: float) -> Dict[str, Dict[str, float]]:
-    """Issue-12 numbers at `frames` x 24 vectors per dtype: to_invariant with out= (GB/s of
-    bytes read + written) and the page-fault floor of the fresh outputs of
-    canonicalize_with_vectors."""
+def kernel_targets(frames: int, min_time: float, rounds: int = 5) -> Dict[str, Dict[str, float]]:
+    """Issue-12 numbers at `frames` x 24 vectors per dtype, measured side by side (rounds of
+    every case in turn, best of each, so a slow spell of the machine or of its page allocator
+    hits them alike): canonicalize_with_vectors with out= and fresh, to_invariant with out=
+    (GB/s of bytes read + written), and the page-fault floor of the fresh outputs."""
     res = {}
     for dtype in (np.float64, np.float32):
         q, v = inputs(frames, dtype)
-        ov = np.empty_like(v)
+        oq, ov = np.empty_like(q), np.empty_like(v)
         qz = q[:, None]
-        t = best_time(
-            lambda qz=qz, v=v, ov=ov: dirinv.to_invariant(qz, v, up="z", out=ov),
-            min_time,
-            min_reps=3,
-        )
+        cases: Dict[str, Callable[[], Any]] = {
+            "out": lambda q=q, v=v, oq=oq, ov=ov: dirinv.canonicalize_with_vectors(
+                q, v, up="z", out=(oq, ov)
+            ),
+            "fresh": lambda q=q, v=v: dirinv.canonicalize_with_vectors(q, v, up="z"),
+            "ti_out": lambda qz=qz, v=v, ov=ov: dirinv.to_invariant(qz, v, up="z", out=ov),
+            "floor": lambda q=q, v=v, dtype=dtype: page_fault_floor([q.shape, v.shape], dtype),
+        }
+        best = dict.fromkeys(cases, float("inf"))
+        for _ in range(rounds):
+            for name, fn in cases.items():
+                best[name] = min(best[name], best_time(fn, min_time / rounds, min_reps=2))
         res[np.dtype(dtype).name] = {
-            "to_invariant_out_gb_per_s": (q.nbytes + 2 * v.nbytes) / t / 1e9,
-            "fresh_floor_s": page_fault_floor([q.shape, v.shape], dtype, min_time),
+            "cwv_out_s": best["out"],
+            "cwv_fresh_s": best["fresh"],
+            "cwv_out_gb_per_s": 2 * (q.nbytes + v.nbytes) / best["out"] / 1e9,
+            "to_invariant_out_gb_per_s": (q.nbytes + 2 * v.nbytes) / best["ti_out"] / 1e9,
+            "fresh_floor_s": best["floor"],
         }
     return res
 
@@ -485,7 +492,7 @@ def check_targets(rows, gbs, gbs2, ratio, ov, mem, kern, threads) -> List[dict]:
         o, f = row("dirinv out=", dt), row("dirinv fresh", dt)
         k = kern[dt]
         for name, g in (
-            ("canonicalize_with_vectors", o["gb_per_s"]),
+            ("canonicalize_with_vectors", k["cwv_out_gb_per_s"]),
             ("to_invariant", k["to_invariant_out_gb_per_s"]),
         ):
             add(
@@ -494,12 +501,12 @@ def check_targets(rows, gbs, gbs2, ratio, ov, mem, kern, threads) -> List[dict]:
                 f"({100 * g / gbs:.0f}% of 1-thread memcpy)",
                 g >= 0.85 * gbs2,
             )
-        floor = o["seconds"] + k["fresh_floor_s"]
+        floor = k["cwv_out_s"] + k["fresh_floor_s"]
         add(
             f"{dt} fresh <= 1.1x (out= + page-fault floor)",
-            f"{f['seconds'] * 1e3:.1f} ms vs {o['seconds'] * 1e3:.1f} + "
-            f"{k['fresh_floor_s'] * 1e3:.1f} ms = {f['seconds'] / floor:.2f}x",
-            f["seconds"] <= 1.1 * floor,
+            f"{k['cwv_fresh_s'] * 1e3:.1f} ms vs {k['cwv_out_s'] * 1e3:.1f} + "
+            f"{k['fresh_floor_s'] * 1e3:.1f} ms = {k['cwv_fresh_s'] / floor:.2f}x",
+            k["cwv_fresh_s"] <= 1.1 * floor,
         )
         x = row("numpy", dt)["seconds"] / o["seconds"]
         add(f"{dt} out= >= 20x numpy", f"{x:.1f}x", x >= 20)
@@ -633,8 +640,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         print(
             f"page faults of fresh outputs, {dt} T={big}: fresh - out= = "
             f"{(f['seconds'] - o['seconds']) * 1e3:.1f} ms for {out_mb:.0f} MB of new output; "
-            f"the floor (allocate + first touch, 1 thread) "
-            f"{kern[dt]['fresh_floor_s'] * 1e3:.1f} ms; "
+            "side by side: "
+            f"out= {kern[dt]['cwv_out_s'] * 1e3:.1f} ms, "
+            f"fresh {kern[dt]['cwv_fresh_s'] * 1e3:.1f} ms, "
+            f"floor (allocate + first touch, 1 thread) {kern[dt]['fresh_floor_s'] * 1e3:.1f} ms; "
             f"to_invariant out= {kern[dt]['to_invariant_out_gb_per_s']:.1f} GB/s"
         )
 
