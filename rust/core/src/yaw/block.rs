@@ -4,12 +4,12 @@
 //! streaming stores.
 
 use super::conventions::{Conventions, DirT, Direction, Up};
+#[cfg(target_arch = "x86_64")]
+use super::lanes::fused_chunk;
 use super::rows::{
     fill_nan, first_bad_frame, frame_error, load, nan_bad_vectors, read_parts, store, write_parts,
 };
 use super::scalar::{yaw_cs, yaw_quat_of, yaw_rotate, BLOCK};
-#[cfg(target_arch = "x86_64")]
-use super::simd::{prefetch_head, rotate_rows};
 use super::stream::{stream_copy, stream_fence, STREAM_BYTES};
 use crate::error::Result;
 use crate::par::{for_row_chunks, for_row_chunks2};
@@ -60,18 +60,18 @@ fn yaw_rotate_row<T: Real, const Z: bool>(c: T, s: T, v: &[T], o: &mut [T]) {
 
 /// Structure-of-arrays scratch of one block of frames: the quaternions (normalised, then
 /// overwritten by the canonical ones), the yaw as (cos, sin) and the squared norms.
-struct Block<T> {
+pub(super) struct Block<T> {
     x: [T; BLOCK],
     y: [T; BLOCK],
     z: [T; BLOCK],
     w: [T; BLOCK],
-    c: [T; BLOCK],
-    s: [T; BLOCK],
+    pub(super) c: [T; BLOCK],
+    pub(super) s: [T; BLOCK],
     n2: [T; BLOCK],
 }
 
 impl<T: Real> Block<T> {
-    fn new() -> Self {
+    pub(super) fn new() -> Self {
         Block {
             x: [T::ZERO; BLOCK],
             y: [T::ZERO; BLOCK],
@@ -89,7 +89,7 @@ impl<T: Real> Block<T> {
 /// [`load`], [`yaw_cs`] (glam's `mul_vec3`), [`half_angle`] and `g_y * q`. Returns `false`
 /// if some quaternion has zero norm or is not finite (the results are then garbage).
 #[inline(always)]
-fn yaw_block<T: Real, const Z: bool, const SF: bool>(
+pub(super) fn yaw_block<T: Real, const Z: bool, const SF: bool>(
     qrows: &[T],
     d: &DirT<T>,
     b: &mut Block<T>,
@@ -169,7 +169,7 @@ fn yaw_block<T: Real, const Z: bool, const SF: bool>(
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
-fn slow_block<T: Real>(
+pub(super) fn slow_block<T: Real>(
     quat: &[T],
     vecs: &[T],
     k: usize,
@@ -215,17 +215,35 @@ fn slow_block<T: Real>(
     None
 }
 
-/// A fused vector pass for one block (see [`super::simd::rotate_rows`]): `Some(true)` if it
-/// rotated every row and every input was finite, `Some(false)` if some input was not
-/// finite, `None` if it has no path for `T`.
-type RowsFn<'a, T> = &'a dyn Fn(&[T], usize, usize, &[T], &[T], &mut [T], bool) -> Option<bool>;
+/// Writes the canonical quaternions of the `n` frames of block `b` into `orows`; with
+/// `stream`, through the L1 scratch `qs` and non-temporal stores (no read of the output
+/// lines).
+#[inline(always)]
+pub(super) fn write_quats<T: Real, const SF: bool>(
+    b: &Block<T>,
+    n: usize,
+    orows: &mut [T],
+    stream: bool,
+    qs: &mut [T; 4 * BLOCK],
+) {
+    let target = if stream {
+        &mut qs[..4 * n]
+    } else {
+        &mut *orows
+    };
+    for (i, o) in target.chunks_exact_mut(4).enumerate().take(BLOCK) {
+        write_parts(o, [b.x[i], b.y[i], b.z[i], b.w[i]], SF);
+    }
+    if stream {
+        stream_copy(&qs[..4 * n], orows);
+    }
+}
 
-/// The fused yaw kernel on one chunk of frames `r0..r0 + rows`: for each block of frames,
-/// the yaws (and, with `oq`, the canonical quaternions) first, then the `k` vectors of each
-/// frame rotated by them into `ov`, by `fused` where given (one pass that also checks the
-/// inputs) or else by the portable rows. `Z` and `SF` fix the conventions at compile time.
-/// Returns the first unusable frame, or with `nan` writes NaN for it (through `slow_block`,
-/// so the policy costs nothing on blocks that pass the checks).
+/// The portable fused yaw kernel on one chunk of frames `r0..r0 + rows`: for each block of
+/// frames, the yaws (and, with `oq`, the canonical quaternions) first, then the `k` vectors
+/// of each frame rotated by them into `ov`. `Z` and `SF` fix the conventions at compile
+/// time. Returns the first unusable frame, or with `nan` writes NaN for it (through
+/// `slow_block`, so the policy costs nothing on blocks that pass the checks).
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
 fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
@@ -239,13 +257,11 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
     ov: &mut [T],
     stream: bool,
     nan: bool,
-    fused: Option<RowsFn<'_, T>>,
 ) -> Option<usize> {
     let stride = 3 * k;
     let mut b = Block::<T>::new();
-    // With `stream` and no fused pass, each block's vectors are rotated into this L1-sized
-    // scratch and then copied out with non-temporal stores (no read-for-ownership of the
-    // output lines).
+    // With `stream`, each block's vectors are rotated into this L1-sized scratch and then
+    // copied out with non-temporal stores (no read-for-ownership of the output lines).
     let mut qscratch = [T::ZERO; 4 * BLOCK];
     let mut scratch = if stream {
         vec![T::ZERO; BLOCK * stride]
@@ -256,67 +272,24 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         let n = BLOCK.min(rows - b0);
         let (first, last) = (r0 + b0, r0 + b0 + n);
         let vblk = &vecs[stride * first..stride * last];
-        // The fused pass checks the vectors as it goes; the portable one checks first.
-        let special = fused.is_none() && !T::none_special(vblk);
-        let slow = |oq: Option<&mut [T]>, ov: &mut [T]| {
-            let oq_blk = oq.map(|o| &mut o[4 * b0..4 * (b0 + n)]);
-            let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
-            slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan)
-        };
-        #[cfg(target_arch = "x86_64")]
-        if fused.is_some() {
-            prefetch_head(vblk);
-        }
+        let special = !T::none_special(vblk);
         if special || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
-            let bad = slow(oq.as_deref_mut(), ov);
+            let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
+            let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
+            let bad = slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan);
             if bad.is_some() {
                 return bad;
             }
             continue;
         }
         if let Some(oq) = oq.as_deref_mut() {
-            let orows = &mut oq[4 * b0..4 * (b0 + n)];
-            // Streamed too when the vectors are: through an L1 scratch, no read of the
-            // output lines.
-            let target = if stream { &mut qscratch[..4 * n] } else { &mut *orows };
-            for (i, o) in target.chunks_exact_mut(4).enumerate().take(BLOCK) {
-                write_parts(o, [b.x[i], b.y[i], b.z[i], b.w[i]], SF);
-            }
-            if stream {
-                stream_copy(&qscratch[..4 * n], orows);
-            }
+            write_quats::<T, SF>(&b, n, &mut oq[4 * b0..4 * (b0 + n)], stream, &mut qscratch);
         }
         if k == 0 {
             continue;
         }
         let oblk = &mut ov[stride * b0..stride * (b0 + n)];
-        if let Some(rows_fn) = fused {
-            match rows_fn(vecs, stride * first, k, &b.c[..n], &b.s[..n], oblk, stream) {
-                Some(true) => continue,
-                Some(false) => {
-                    if stream {
-                        // The redo's plain stores land after the streamed ones.
-                        stream_fence();
-                    }
-                    let bad = slow(oq.as_deref_mut(), ov);
-                    if bad.is_some() {
-                        return bad;
-                    }
-                    continue;
-                }
-                None => {
-                    if !T::none_special(vblk) {
-                        let bad = slow(oq.as_deref_mut(), ov);
-                        if bad.is_some() {
-                            return bad;
-                        }
-                        continue;
-                    }
-                }
-            }
-        }
-        let oblk = &mut ov[stride * b0..stride * (b0 + n)];
-        let target = if stream && fused.is_none() {
+        let target = if stream {
             &mut scratch[..stride * n]
         } else {
             &mut *oblk
@@ -328,7 +301,7 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         {
             yaw_rotate_row::<T, Z>(c, s, vrow, orow);
         }
-        if stream && fused.is_none() {
+        if stream {
             stream_copy(&scratch[..stride * n], oblk);
         }
     }
@@ -363,11 +336,10 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
                 yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
             }
         } else {
-            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan, None)
+            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let bad =
-            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan, None);
+        let bad = yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan);
         if stream {
             stream_fence();
         }
@@ -401,8 +373,8 @@ fn wide_simd() -> bool {
     }
 }
 
-/// [`yaw_frames_chunk`] compiled for AVX2 (8 f32 / 4 f64 lanes), with the fused vector
-/// pass of [`rotate_rows`].
+/// The fused yaw kernel on one chunk, compiled for AVX2 (8 f32 / 4 f64 lanes): the
+/// interleaved vector pass of [`fused_chunk`] for f32 and f64.
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -421,23 +393,8 @@ unsafe fn yaw_frames_chunk_avx2<T: Real, const Z: bool, const SF: bool>(
     stream: bool,
     nan: bool,
 ) -> Option<usize> {
-    let fused = |v: &[T], v0: usize, k: usize, c: &[T], s: &[T], o: &mut [T], st: bool| {
-        // SAFETY: this function's caller guarantees AVX2.
-        unsafe { rotate_rows::<T, Z>(v, v0, k, c, s, o, st) }
-    };
-    yaw_frames_chunk::<T, Z, SF>(
-        quat,
-        vecs,
-        k,
-        d,
-        r0,
-        rows,
-        oq,
-        ov,
-        stream,
-        nan,
-        Some(&fused),
-    )
+    // SAFETY: this function's caller guarantees AVX2.
+    unsafe { fused_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan) }
 }
 
 /// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).

@@ -15,6 +15,8 @@
 
 mod block;
 mod conventions;
+#[cfg(target_arch = "x86_64")]
+mod lanes;
 mod rows;
 mod scalar;
 mod simd;

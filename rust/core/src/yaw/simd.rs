@@ -17,9 +17,22 @@ use super::{conventions::Up, scalar::yaw_rotate};
 #[cfg(target_arch = "x86_64")]
 use crate::real::{Lanes, LanesMut, Real};
 
-/// Rotates the `c.len()` rows of `3 k` values that start at value `v0` of `vecs` into
-/// `out` (those rows only). Returns `Some(true)` if every input value was finite (else the
-/// outputs are garbage and the caller redoes the block), `None` if `T` has no SIMD path.
+/// One run of consecutive rows for [`rotate_rows`]: `rows` rows of `3 k` values from value
+/// `v0` of the input, rotated by `c[cs0..]`, `s[cs0..]` into `out[o0..]`.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct Run {
+    pub v0: usize,
+    pub o0: usize,
+    pub cs0: usize,
+    pub rows: usize,
+}
+
+/// Rotates the rows of several runs, one row of each run in turn (several memory streams at
+/// once keep more of the memory system busy than one, as glibc's large memcpy also does;
+/// see [`super::lanes`]). `finite[i]` becomes `false` if some
+/// input value of run `i` is NaN or infinite (its outputs are then garbage and the caller
+/// redoes them), or if the run does not fit the buffers. Returns `false` if `T` has no SIMD
+/// path (nothing done).
 ///
 /// # Safety
 /// The CPU must support AVX2.
@@ -28,23 +41,26 @@ use crate::real::{Lanes, LanesMut, Real};
 #[allow(clippy::too_many_arguments)]
 pub(super) unsafe fn rotate_rows<T: Real, const Z: bool>(
     vecs: &[T],
-    v0: usize,
     k: usize,
+    runs: &[Run],
     c: &[T],
     s: &[T],
     out: &mut [T],
     stream: bool,
-) -> Option<bool> {
+    finite: &mut [bool],
+) -> bool {
     match (T::lanes(vecs), T::lanes(c), T::lanes(s), T::lanes_mut(out)) {
         (Lanes::F64(v), Lanes::F64(c), Lanes::F64(s), LanesMut::F64(o)) => {
             // SAFETY: the caller guarantees AVX2.
-            Some(unsafe { x86::rows_f64::<Z>(v, v0, k, c, s, o, stream) })
+            unsafe { x86::rows_f64::<Z>(v, k, runs, c, s, o, stream, finite) };
+            true
         }
         (Lanes::F32(v), Lanes::F32(c), Lanes::F32(s), LanesMut::F32(o)) => {
             // SAFETY: the caller guarantees AVX2.
-            Some(unsafe { x86::rows_f32::<Z>(v, v0, k, c, s, o, stream) })
+            unsafe { x86::rows_f32::<Z>(v, k, runs, c, s, o, stream, finite) };
+            true
         }
-        _ => None,
+        _ => false,
     }
 }
 
@@ -79,7 +95,7 @@ fn rows_tail<T: Real, const Z: bool>(row: &[T], from: usize, c: T, s: T, o: &mut
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::rows_tail;
+    use super::{rows_tail, Run};
     use core::arch::x86_64::*;
 
     /// Per-lane component pattern of a register that starts at row offset `i` with
@@ -117,21 +133,18 @@ mod x86 {
             #[allow(clippy::too_many_arguments)]
             pub(super) unsafe fn $name<const Z: bool>(
                 vecs: &[$t],
-                v0: usize,
                 k: usize,
+                runs: &[Run],
                 c: &[$t],
                 s: &[$t],
                 out: &mut [$t],
                 stream: bool,
-            ) -> bool {
+                finite: &mut [bool],
+            ) {
                 const W: usize = $w;
                 let stride = 3 * k;
                 let d: usize = if Z { 1 } else { 2 };
                 let len = vecs.len();
-                let rows = c.len().min(s.len()).min(out.len() / stride.max(1));
-                if stride == 0 || v0 + rows * stride > len {
-                    return true; // nothing to rotate (the caller's lengths are checked)
-                }
                 let p = vecs.as_ptr();
                 let to_mask = |b: [bool; W]| -> $reg {
                     let mut lanes = [0 as $bits; W];
@@ -157,93 +170,109 @@ mod x86 {
                 // for NaN and infinity (as `Real::none_special`).
                 let exp = $set_int($exp as _);
                 let lsb = $set_int($lsb as _);
-                let mut acc = $set_int(0);
-                let mut finite = true;
-                for r in 0..rows {
-                    let base = v0 + r * stride;
-                    let (cr, sr) = (c[r], s[r]);
-                    let row = &vecs[base..base + stride];
-                    let orow = &mut out[r * stride..(r + 1) * stride];
-                    if base < d || base + stride + d > len {
-                        finite &= rows_tail::<$t, Z>(row, 0, cr, sr, orow);
-                        continue;
-                    }
-                    let cv = $set1(cr);
-                    // n: the sine coefficient of the partner: -s for partners at j + D and
-                    // +s at j - D in Z-up; the reverse in Y-up.
-                    let (n_plus, n_minus) = if Z { (-sr, sr) } else { (sr, -sr) };
-                    let (np, nm) = ($set1(n_plus), $set1(n_minus));
-                    let coef = [
-                        $blendv(np, nm, minus[0]),
-                        $blendv(np, nm, minus[1]),
-                        $blendv(np, nm, minus[2]),
-                    ];
-                    let o = orow.as_mut_ptr();
-                    let periods = stride / (3 * W);
-                    let addr = o as usize;
-                    // SAFETY (the closures' loads and stores, below): `base >= d` and
-                    // `base + stride + d <= len`, so the loads at `g - d .. g + W + d` for
-                    // `g = base + i`, `i + W <= stride`, are inside `vecs`; the stores at
-                    // `i .. i + W` are inside `orow`; AVX2 is enabled for this function.
-                    let one = |i: usize, ph: usize, acc: &mut $reg_i| -> $reg {
-                        let g = base + i;
-                        unsafe {
-                            if ph != 1 {
-                                _mm_prefetch::<_MM_HINT_T0>(
-                                    p.wrapping_add(g + PREFETCH / core::mem::size_of::<$t>())
-                                        .cast::<i8>(),
-                                );
-                            }
-                            let v = $loadu(p.add(g));
-                            let vp = $loadu(p.add(g + d));
-                            let vm = $loadu(p.add(g - d));
-                            let partner = $blendv(vp, vm, minus[ph]);
-                            let rot = $add($mul(cv, v), $mul(coef[ph], partner));
-                            let bits = $cast_to_int(v);
-                            *acc = _mm256_or_si256(*acc, $addi(_mm256_and_si256(bits, exp), lsb));
-                            $blendv(rot, v, pass[ph])
-                        }
-                    };
-                    // Stores: non-temporal where `stream` and the row is 16-byte aligned
-                    // (a half register first, then whole registers made of the upper half
-                    // of one result and the lower half of the next, so every 32-byte store
-                    // is aligned), else plain.
-                    let mode = match (stream, addr % 32) {
-                        (true, 0) => Store::Stream,
-                        (true, 16) => Store::StreamShifted,
-                        _ => Store::Plain,
-                    };
-                    let mut prev: Option<$reg> = None;
-                    let mut put = |i: usize, a: $reg| {
-                        // SAFETY: as above; `i + W <= stride`, and the shifted stores
-                        // cover `i - W / 2 .. i + W / 2` with `i >= W`.
-                        unsafe {
-                            match mode {
-                                Store::Stream => $stream(o.add(i), a),
-                                Store::StreamShifted => match prev {
-                                    None => $stream_half(o.add(i), $lo(a)),
-                                    Some(b) => $stream(o.add(i - W / 2), $join(b, a)),
-                                },
-                                Store::Plain => $storeu(o.add(i), a),
-                            }
-                        }
-                        prev = Some(a);
-                    };
-                    let (p1, p2) = (W % 3, (2 * W) % 3);
-                    for q in 0..periods {
-                        let i = 3 * W * q;
-                        put(i, one(i, 0, &mut acc));
-                        put(i + W, one(i + W, p1, &mut acc));
-                        put(i + 2 * W, one(i + 2 * W, p2, &mut acc));
-                    }
-                    if let (Store::StreamShifted, Some(b)) = (mode, prev) {
-                        // SAFETY: the upper half of the last register, inside `orow`.
-                        unsafe { $stream_half(o.add(3 * W * periods - W / 2), $hi(b)) };
-                    }
-                    finite &= rows_tail::<$t, Z>(row, 3 * W * periods, cr, sr, orow);
+                let most = runs.iter().map(|r| r.rows).max().unwrap_or(0);
+                for f in finite.iter_mut() {
+                    *f = true;
                 }
-                // The sign bits of the accumulator: set where some value was not finite.
-                finite && $movemask($cast_from_int(acc)) == 0
+                for r in 0..most {
+                    for (run, ok) in runs.iter().zip(finite.iter_mut()) {
+                        if r >= run.rows {
+                            continue;
+                        }
+                        let (base, ob, ci) =
+                            (run.v0 + r * stride, run.o0 + r * stride, run.cs0 + r);
+                        let (Some(row), Some(orow), Some(&cr), Some(&sr)) = (
+                            vecs.get(base..base + stride),
+                            out.get_mut(ob..ob + stride),
+                            c.get(ci),
+                            s.get(ci),
+                        ) else {
+                            *ok = false; // cannot happen: the caller's runs fit its buffers
+                            continue;
+                        };
+                        if base < d || base + stride + d > len {
+                            *ok &= rows_tail::<$t, Z>(row, 0, cr, sr, orow);
+                            continue;
+                        }
+                        let mut acc = $set_int(0);
+                        let cv = $set1(cr);
+                        // n: the sine coefficient of the partner: -s for partners at j + D and
+                        // +s at j - D in Z-up; the reverse in Y-up.
+                        let (n_plus, n_minus) = if Z { (-sr, sr) } else { (sr, -sr) };
+                        let (np, nm) = ($set1(n_plus), $set1(n_minus));
+                        let coef = [
+                            $blendv(np, nm, minus[0]),
+                            $blendv(np, nm, minus[1]),
+                            $blendv(np, nm, minus[2]),
+                        ];
+                        let o = orow.as_mut_ptr();
+                        let periods = stride / (3 * W);
+                        let addr = o as usize;
+                        // SAFETY (the closures' loads and stores, below): `base >= d` and
+                        // `base + stride + d <= len`, so the loads at `g - d .. g + W + d` for
+                        // `g = base + i`, `i + W <= stride`, are inside `vecs`; the stores at
+                        // `i .. i + W` are inside `orow`; AVX2 is enabled for this function.
+                        let one = |i: usize, ph: usize, acc: &mut $reg_i| -> $reg {
+                            let g = base + i;
+                            unsafe {
+                                if ph != 1 {
+                                    _mm_prefetch::<_MM_HINT_T0>(
+                                        p.wrapping_add(g + PREFETCH / core::mem::size_of::<$t>())
+                                            .cast::<i8>(),
+                                    );
+                                }
+                                let v = $loadu(p.add(g));
+                                let vp = $loadu(p.add(g + d));
+                                let vm = $loadu(p.add(g - d));
+                                let partner = $blendv(vp, vm, minus[ph]);
+                                let rot = $add($mul(cv, v), $mul(coef[ph], partner));
+                                let bits = $cast_to_int(v);
+                                *acc =
+                                    _mm256_or_si256(*acc, $addi(_mm256_and_si256(bits, exp), lsb));
+                                $blendv(rot, v, pass[ph])
+                            }
+                        };
+                        // Stores: non-temporal where `stream` and the row is 16-byte aligned
+                        // (a half register first, then whole registers made of the upper half
+                        // of one result and the lower half of the next, so every 32-byte store
+                        // is aligned), else plain.
+                        let mode = match (stream, addr % 32) {
+                            (true, 0) => Store::Stream,
+                            (true, 16) => Store::StreamShifted,
+                            _ => Store::Plain,
+                        };
+                        let mut prev: Option<$reg> = None;
+                        let mut put = |i: usize, a: $reg| {
+                            // SAFETY: as above; `i + W <= stride`, and the shifted stores
+                            // cover `i - W / 2 .. i + W / 2` with `i >= W`.
+                            unsafe {
+                                match mode {
+                                    Store::Stream => $stream(o.add(i), a),
+                                    Store::StreamShifted => match prev {
+                                        None => $stream_half(o.add(i), $lo(a)),
+                                        Some(b) => $stream(o.add(i - W / 2), $join(b, a)),
+                                    },
+                                    Store::Plain => $storeu(o.add(i), a),
+                                }
+                            }
+                            prev = Some(a);
+                        };
+                        let (p1, p2) = (W % 3, (2 * W) % 3);
+                        for q in 0..periods {
+                            let i = 3 * W * q;
+                            put(i, one(i, 0, &mut acc));
+                            put(i + W, one(i + W, p1, &mut acc));
+                            put(i + 2 * W, one(i + 2 * W, p2, &mut acc));
+                        }
+                        if let (Store::StreamShifted, Some(b)) = (mode, prev) {
+                            // SAFETY: the upper half of the last register, inside `orow`.
+                            unsafe { $stream_half(o.add(3 * W * periods - W / 2), $hi(b)) };
+                        }
+                        *ok &= rows_tail::<$t, Z>(row, 3 * W * periods, cr, sr, orow);
+                        // The sign bits of the accumulator: set where some value was not finite.
+                        *ok &= $movemask($cast_from_int(acc)) == 0;
+                    }
+                }
             }
         };
     }

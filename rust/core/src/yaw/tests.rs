@@ -293,3 +293,68 @@ fn direction_a_hair_from_vertical_has_a_unit_heading() {
         );
     }
 }
+
+#[test]
+fn interleaved_runs_report_the_first_bad_frame_and_nan_only_bad_rows() {
+    // 1000 frames in one chunk: four runs of 8 blocks, visited block i of every run
+    // together, so a later run's bad frame is met before an earlier run's later one.
+    let (frames, k) = (1000, 5);
+    let d = Direction::new([1.0, 0.0, 0.0], Up::Y).unwrap();
+    let clean_q = noise(4 * frames, 13);
+    let clean_v = noise(3 * k * frames, 17);
+    let (mut want_q, mut want_v) = (vec![0.0; 4 * frames], vec![0.0; 3 * k * frames]);
+    canonicalize_with_vectors(&clean_q, &clean_v, k, &d, Y, &mut want_q, &mut want_v).unwrap();
+    // (bad quaternion frame, bad vector frame, message)
+    let cases: [(Option<usize>, Option<usize>, &str); 4] = [
+        (Some(240), Some(300), "quat[240] has zero norm"),
+        (
+            Some(700),
+            Some(255),
+            "vectors[1277] is not finite (NaN or infinity)",
+        ),
+        (
+            Some(999),
+            Some(998),
+            "vectors[4992] is not finite (NaN or infinity)",
+        ),
+        (Some(5), Some(260), "quat[5] has zero norm"),
+    ];
+    for (bad_q, bad_v, msg) in cases {
+        let (mut quat, mut vecs) = (clean_q.clone(), clean_v.clone());
+        if let Some(f) = bad_q {
+            quat[4 * f..4 * f + 4].fill(0.0);
+        }
+        if let Some(f) = bad_v {
+            vecs[3 * (k * f + 2) + 1] = f64::NAN;
+        }
+        let (mut oq, mut ov) = (vec![0.0; 4 * frames], vec![0.0; 3 * k * frames]);
+        let e = canonicalize_with_vectors(&quat, &vecs, k, &d, Y, &mut oq, &mut ov);
+        assert_eq!(e.unwrap_err().to_string(), msg);
+        let e = to_invariant(&quat, &vecs, k, &d, Y, &mut ov);
+        assert_eq!(e.unwrap_err().to_string(), msg);
+        // Under OnInvalid::Nan: NaN exactly where the input was bad, the clean values
+        // elsewhere, bit for bit.
+        let nan = Conventions {
+            on_invalid: OnInvalid::Nan,
+            ..Y
+        };
+        canonicalize_with_vectors(&quat, &vecs, k, &d, nan, &mut oq, &mut ov).unwrap();
+        for f in 0..frames {
+            let (q, wq) = (&oq[4 * f..4 * f + 4], &want_q[4 * f..4 * f + 4]);
+            let (v, wv) = (
+                &ov[3 * k * f..3 * k * (f + 1)],
+                &want_v[3 * k * f..3 * k * (f + 1)],
+            );
+            if Some(f) == bad_q {
+                assert!(q.iter().chain(v).all(|x| x.is_nan()), "frame {f}");
+            } else if Some(f) == bad_v {
+                assert_eq!(q, wq, "frame {f}");
+                assert!(v[6..9].iter().all(|x| x.is_nan()), "frame {f}");
+                assert_eq!(&v[..6], &wv[..6], "frame {f}");
+                assert_eq!(&v[9..], &wv[9..], "frame {f}");
+            } else {
+                assert_eq!((q, v), (wq, wv), "frame {f}");
+            }
+        }
+    }
+}

@@ -6,7 +6,7 @@
 
 use super::conventions::Up;
 use super::scalar::yaw_rotate;
-use super::simd::rotate_rows;
+use super::simd::{rotate_rows, Run};
 use crate::real::Real;
 
 /// Values in (-1, 1), with signed zeros and `big` and `tiny` magnitudes mixed in.
@@ -53,13 +53,22 @@ fn check<T: Real>(
     let at = buf.as_ptr().align_offset(32) + shift;
     let out = &mut buf[at..at + stride * n];
     // SAFETY: only called when the CPU has AVX2.
-    let ok = unsafe {
+    let run = Run {
+        v0: stride * first,
+        o0: 0,
+        cs0: 0,
+        rows: n,
+    };
+    let mut ok = [true];
+    let done = unsafe {
         if z {
-            rotate_rows::<T, true>(vecs, stride * first, k, &c, &s, out, stream)
+            rotate_rows::<T, true>(vecs, k, &[run], &c, &s, out, stream, &mut ok)
         } else {
-            rotate_rows::<T, false>(vecs, stride * first, k, &c, &s, out, stream)
+            rotate_rows::<T, false>(vecs, k, &[run], &c, &s, out, stream, &mut ok)
         }
     };
+    assert!(done);
+    let ok = Some(ok[0]);
     super::stream::stream_fence();
     let finite = T::none_special(&vecs[stride * first..stride * (first + n)]);
     assert_eq!(ok, Some(finite), "k {k} first {first} n {n}");

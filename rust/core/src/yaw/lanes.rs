@@ -1,0 +1,118 @@
+//! The AVX2 fused yaw kernel on one chunk of frames, with its memory traffic in several
+//! streams: the chunk is cut into up to [`LANES`] equal runs of blocks, and block `i` of
+//! every run is done together, its vectors one row of each run in turn. A single
+//! sequential stream leaves the memory system idle part of the time: on this machine four
+//! interleaved streams move about 1.35x the bytes per second of one in a plain
+//! non-temporal copy. In this kernel two streams do best (about +15% for f64 and +20% for
+//! f32 over one, at 10^6 frames x 24 vectors on two threads); more leave more output lines
+//! half written between turns, which costs f32 (rows of 4.5 cache lines) more than it
+//! gains.
+//!
+//! Results are those of the portable kernel ([`super::block`]) bit for bit: the same yaw
+//! block, the same rows (see [`super::simd`]), the same slow path for blocks that fail a
+//! check. Under `OnInvalid::Raise` the first unusable frame of the chunk is found by a scan
+//! when any block fails, since blocks are not visited in frame order.
+
+use super::block::{slow_block, write_quats, yaw_block, Block};
+use super::conventions::DirT;
+use super::rows::first_bad_frame;
+use super::scalar::BLOCK;
+use super::simd::{prefetch_head, rotate_rows, Run};
+use super::stream::stream_fence;
+use crate::real::Real;
+
+/// Memory streams per chunk (measured: 1, 2, 4 and 8; see the module docs).
+const LANES: usize = 2;
+
+/// The fused kernel on frames `r0..r0 + rows` (see [`super::block`] for the contract).
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[allow(clippy::too_many_arguments)]
+pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
+    quat: &[T],
+    vecs: &[T],
+    k: usize,
+    d: &DirT<T>,
+    r0: usize,
+    rows: usize,
+    mut oq: Option<&mut [T]>,
+    ov: &mut [T],
+    stream: bool,
+    nan: bool,
+) -> Option<usize> {
+    let stride = 3 * k;
+    let blocks = rows.div_ceil(BLOCK);
+    let lanes = blocks.clamp(1, LANES);
+    let per_lane = blocks.div_ceil(lanes);
+    let mut b: [Block<T>; LANES] = core::array::from_fn(|_| Block::new());
+    let (mut c, mut s) = ([T::ZERO; LANES * BLOCK], [T::ZERO; LANES * BLOCK]);
+    let mut qscratch = [T::ZERO; 4 * BLOCK];
+    // The first unusable frame of the chunk, by a scan (cold: only once something failed).
+    let first_bad = || first_bad_frame(quat, vecs, stride, r0, rows, SF);
+    for bi in 0..per_lane {
+        let mut runs = [Run::default(); LANES];
+        let mut at = [(0usize, 0usize); LANES]; // (b0, n) of each run
+        let mut nruns = 0;
+        for (lane, blk) in b.iter_mut().enumerate().take(lanes) {
+            let b0 = (lane * per_lane + bi) * BLOCK;
+            if b0 >= rows {
+                continue;
+            }
+            let n = BLOCK.min(rows - b0);
+            let (first, last) = (r0 + b0, r0 + b0 + n);
+            prefetch_head(&vecs[stride * first..stride * last]);
+            if !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, blk) {
+                let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
+                let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
+                if slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan).is_some()
+                {
+                    return first_bad();
+                }
+                continue;
+            }
+            if let Some(oq) = oq.as_deref_mut() {
+                let orows = &mut oq[4 * b0..4 * (b0 + n)];
+                write_quats::<T, SF>(blk, n, orows, stream, &mut qscratch);
+            }
+            if k == 0 {
+                continue;
+            }
+            c[lane * BLOCK..lane * BLOCK + n].copy_from_slice(&blk.c[..n]);
+            s[lane * BLOCK..lane * BLOCK + n].copy_from_slice(&blk.s[..n]);
+            runs[nruns] = Run {
+                v0: stride * first,
+                o0: stride * b0,
+                cs0: lane * BLOCK,
+                rows: n,
+            };
+            at[nruns] = (b0, n);
+            nruns += 1;
+        }
+        if nruns == 0 {
+            continue;
+        }
+        let mut finite = [true; LANES];
+        // SAFETY: the caller guarantees AVX2.
+        let done = unsafe {
+            rotate_rows::<T, Z>(vecs, k, &runs[..nruns], &c, &s, ov, stream, &mut finite)
+        };
+        for (i, &(b0, n)) in at[..nruns].iter().enumerate() {
+            if done && finite[i] {
+                continue;
+            }
+            if stream {
+                // The redo's plain stores land after the streamed ones.
+                stream_fence();
+            }
+            let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
+            let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
+            if slow_block::<T>(quat, vecs, k, d, Z, SF, r0 + b0, n, oq_blk, ov_blk, nan).is_some() {
+                return first_bad();
+            }
+        }
+    }
+    None
+}
