@@ -10,9 +10,11 @@ use pyo3::prelude::*;
 
 use crate::{in_pool, CoreError};
 
-/// Values (input plus output) per chunk of a batch kernel: about 50 ms of work here, and
-/// large enough that f64 outputs still take the streaming-store path.
-const CHUNK_VALUES: usize = 1 << 24;
+/// Values (input plus output) per chunk of a batch kernel: about 40 ms of f64 work here,
+/// and large enough that the chunks of a huge call, f32 as well as f64, still take the
+/// core's streaming-store path (outputs of 64 MB and more): with 2^24, f32 chunks of
+/// `canonicalize_with_vectors` held 32 MB of vectors and ran about 30% slower.
+const CHUNK_VALUES: usize = 1 << 26;
 
 /// Values (input plus output) of a call small enough to run on the calling thread with the
 /// GIL held: a few microseconds of work at most, less than releasing and taking back the GIL
