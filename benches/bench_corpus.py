@@ -13,7 +13,10 @@ folder. Rows, all on the same corpus and in the same process:
 - ``dask LocalCluster 2x1``: the same job on ``dask.distributed.LocalCluster(n_workers=2,
   threads_per_worker=1)`` (when dask is installed), cluster start-up not counted.
 
-MB are input megabytes (1e6 bytes); ``x_compute`` = frames/s over the compute-only row.
+Compute-only and the 1- and 2-worker jobs run in two alternated rounds (one with
+``--quick``), best of each. MB are input megabytes (1e6 bytes); ``x_compute`` = frames/s
+over the compute-only row. Outputs are fsynced (the job's default, durable across a power
+cut), which costs the 2-worker job about 10-25% here.
 Target: 2 workers end to end >= 1.6x compute-only on one core. Every job's outputs are
 checked to be byte-identical to the 1-worker job's.
 
@@ -87,16 +90,23 @@ def run(quick: bool) -> List[Dict[str, Any]]:
                 "mb_per_s": mb / seconds,
             }
             r.update(extra)
-            rows.append(r)
-            return r
+            # A configuration run again (the rounds below) keeps its best time.
+            old = next((i for i, x in enumerate(rows) if x["config"] == config), None)
+            if old is None:
+                rows.append(r)
+            elif seconds < rows[old]["seconds"]:
+                rows[old] = r
+            return rows[old] if old is not None else r
 
-        dirinv.set_num_threads(1)
-        t0 = time.perf_counter()
-        frames = 0
-        for p in paths:
-            res = _tasks.features_file(p, out_dir=tmp / "unused")
-            frames += res.frames
-        base = row("compute-only, 1 core", time.perf_counter() - t0, frames)
+        def compute_only() -> None:
+            dirinv.set_num_threads(1)
+            t0 = time.perf_counter()
+            frames = 0
+            for p in paths:
+                res = _tasks.features_file(p, out_dir=tmp / "unused")
+                frames += res.frames
+            row("compute-only, 1 core", time.perf_counter() - t0, frames)
+            dirinv.set_num_threads(threads)  # the job's own threads: the user's default
 
         def job(config: str, out: Path, **kw: Any) -> None:
             compress = kw.pop("compress", False)
@@ -123,9 +133,13 @@ def run(quick: bool) -> List[Dict[str, Any]]:
             if out != tmp / "w1":
                 shutil.rmtree(out)
 
-        dirinv.set_num_threads(threads)  # the job's own threads: the user's default here
-        job("job, 1 worker (this process)", tmp / "w1", workers=1)
-        job("job, 2 workers", tmp / "w2", workers=2)
+        # Compute-only and the 1- and 2-worker jobs in alternated rounds, best of each, so
+        # a slow spell of this shared machine does not decide the ratio.
+        for _ in range(1 if quick else 2):
+            compute_only()
+            job("job, 1 worker (this process)", tmp / "w1", workers=1)
+            job("job, 2 workers", tmp / "w2", workers=2)
+        base = next(r for r in rows if r["config"] == "compute-only, 1 core")
         job("job, 2 workers, zlib", tmp / "z2", workers=2, compress=True)
         try:
             import distributed
