@@ -161,7 +161,8 @@ pub(super) fn yaw_block<T: Real, const Z: bool, const SF: bool>(
     b.n2[..n.min(BLOCK)].iter().all(|&n2| n2 >= lo && n2 <= hi)
 }
 
-/// A block that failed the fast checks, off the hot loop: its first unusable frame (unless
+/// Block `b0..b0 + n` of the chunk that starts at frame `r0` (whose outputs are `oq`, `ov`)
+/// after it failed the fast checks, off the hot loop: its first unusable frame (unless
 /// `nan`), else the block redone frame by frame through the scalar path (`load`, `yaw_cs`,
 /// `yaw_rotate`): for quaternions too small or too large for the block kernel's squared
 /// norm, and (under [`super::OnInvalid::Nan`]) unusable rows: a bad quaternion gives a NaN
@@ -176,13 +177,17 @@ pub(super) fn slow_block<T: Real>(
     d: &DirT<T>,
     z_up: bool,
     sf: bool,
-    first: usize,
+    r0: usize,
+    b0: usize,
     n: usize,
-    mut oq: Option<&mut [T]>,
+    oq: Option<&mut [T]>,
     ov: &mut [T],
     nan: bool,
 ) -> Option<usize> {
     let stride = 3 * k;
+    let first = r0 + b0;
+    let mut oq = oq.map(|o| &mut o[4 * b0..4 * (b0 + n)]);
+    let ov = &mut ov[stride * b0..stride * (b0 + n)];
     if !nan {
         let bad = first_bad_frame(quat, vecs, stride, first, n, sf);
         if bad.is_some() {
@@ -274,9 +279,20 @@ fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         let vblk = &vecs[stride * first..stride * last];
         let special = !T::none_special(vblk);
         if special || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
-            let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
-            let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
-            let bad = slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan);
+            let bad = slow_block::<T>(
+                quat,
+                vecs,
+                k,
+                d,
+                Z,
+                SF,
+                r0,
+                b0,
+                n,
+                oq.as_deref_mut(),
+                ov,
+                nan,
+            );
             if bad.is_some() {
                 return bad;
             }

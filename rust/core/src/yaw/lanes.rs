@@ -65,10 +65,8 @@ pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
             let (first, last) = (r0 + b0, r0 + b0 + n);
             prefetch_head(&vecs[stride * first..stride * last]);
             if !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, blk) {
-                let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
-                let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
-                if slow_block::<T>(quat, vecs, k, d, Z, SF, first, n, oq_blk, ov_blk, nan).is_some()
-                {
+                let (oq, ov) = (oq.as_deref_mut(), &mut *ov);
+                if slow_block::<T>(quat, vecs, k, d, Z, SF, r0, b0, n, oq, ov, nan).is_some() {
                     return first_bad();
                 }
                 continue;
@@ -107,9 +105,8 @@ pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
                 // The redo's plain stores land after the streamed ones.
                 stream_fence();
             }
-            let oq_blk = oq.as_deref_mut().map(|o| &mut o[4 * b0..4 * (b0 + n)]);
-            let ov_blk = &mut ov[stride * b0..stride * (b0 + n)];
-            if slow_block::<T>(quat, vecs, k, d, Z, SF, r0 + b0, n, oq_blk, ov_blk, nan).is_some() {
+            let (oq, ov) = (oq.as_deref_mut(), &mut *ov);
+            if slow_block::<T>(quat, vecs, k, d, Z, SF, r0, b0, n, oq, ov, nan).is_some() {
                 return first_bad();
             }
         }
