@@ -25,7 +25,7 @@ What it measures, in this order, all in the same process:
    - ``torch``: PyTorch CPU, IsaacGym's ``calc_heading_quat_inv`` + ``quat_mul`` +
      ``quat_rotate`` (torch_jit_utils, also MimicKit's torch_util), the heading quaternion
      repeated over the joints as in
-     their observation code, run eagerly (see `_torch_fns`). Only when torch is importable (it
+     their observation code, run eagerly (see `peers._torch_fns`). Only when torch is importable (it
      is not a dependency of dirinv).
 
    Each time is the best of several runs. GB/s = (bytes of inputs + bytes of outputs) / time;
@@ -68,6 +68,11 @@ import numpy as np
 
 import dirinv
 from dirinv import _core
+
+if str(Path(__file__).resolve().parent) not in sys.path:  # imported from elsewhere
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+from peers import _torch, numpy_closed_form, scipy_rotation, torch_isaacgym  # noqa: E402
+from targets import check_targets  # noqa: E402
 
 JOINTS = 24
 HERE = Path(__file__).resolve().parent
@@ -146,99 +151,6 @@ def memcpy_gbs(nbytes: int, min_time: float, threads: int = 1) -> float:
 
             t = best_time(copy, min_time, min_reps=5)
     return 2 * a.nbytes / t / 1e9
-
-
-# ----------------------------------------------------------------------------- peers
-
-
-def numpy_closed_form(q: np.ndarray, v: np.ndarray):
-    """Z-up, direction +X, (x, y, z, w): the math of dirinv in tight NumPy, fresh outputs."""
-    q = q / np.sqrt(np.einsum("ij,ij->i", q, q))[:, None]
-    x, y, z, w = q.T
-    # Horizontal part of g(+X): first column of the rotation matrix, (r'_x, r'_y).
-    hx = 1 - 2 * (y * y + z * z)
-    hy = 2 * (x * y + w * z)
-    n = np.hypot(hx, hy)
-    ok = n > 0
-    inv = np.divide(1, n, out=np.zeros_like(n), where=ok)
-    c = np.where(ok, hx * inv, 1)  # theta = -heading(r')
-    s = -hy * inv
-    wh = np.sqrt(np.maximum(0.5 * (1 + c), 0))
-    sh = np.copysign(np.sqrt(np.maximum(0.5 * (1 - c), 0)), s)
-    g0 = np.stack([wh * x - sh * y, wh * y + sh * x, wh * z + sh * w, wh * w - sh * z], axis=-1)
-    out = np.empty_like(v)
-    c = c[:, None]
-    s = s[:, None]
-    vx, vy = v[..., 0], v[..., 1]
-    np.multiply(c, vx, out=out[..., 0])
-    out[..., 0] -= s * vy
-    np.multiply(s, vx, out=out[..., 1])
-    out[..., 1] += c * vy
-    out[..., 2] = v[..., 2]
-    return g0, out
-
-
-def scipy_rotation(q: np.ndarray, v: np.ndarray):
-    from scipy.spatial.transform import Rotation
-
-    r = Rotation.from_quat(q)
-    fwd = r.apply([1.0, 0.0, 0.0])
-    theta = -np.arctan2(fwd[:, 1], fwd[:, 0])
-    gy = Rotation.from_rotvec(theta[:, None] * np.array([0.0, 0.0, 1.0]))
-    g0 = (gy * r).as_quat()
-    m = gy.as_matrix()
-    return g0, np.matmul(v, m.transpose(0, 2, 1))
-
-
-_TORCH: Any = False
-
-
-def _torch():
-    global _TORCH
-    if _TORCH is False:
-        try:
-            import torch
-
-            _TORCH = torch
-        except Exception:  # noqa: BLE001 - any import failure means "no torch"
-            _TORCH = None
-    return _TORCH
-
-
-_TORCH_FNS: Optional[Dict[str, Any]] = None
-
-
-def _torch_fns() -> Dict[str, Any]:
-    """IsaacGym's torch_jit_utils heading code (MimicKit's torch_util has the same)."""
-    global _TORCH_FNS
-    if _TORCH_FNS is not None:
-        return _TORCH_FNS
-    torch = _torch()
-    # The one copy of their code, in benches/bench_torch.py (section (e) runs it too).
-    if str(HERE) not in sys.path:
-        sys.path.insert(0, str(HERE))
-    from bench_torch import their_observe as observe
-
-    # Eager: the TorchScript versions (IsaacGym decorates these with torch.jit.script) spend
-    # tens of ms per call re-profiling for many calls after each new shape, which would
-    # measure the JIT, not the math. Set DIRINV_BENCH_TORCH_JIT=1 to script them anyway.
-    fns = {"observe": observe, "scripted": False}
-    if os.environ.get("DIRINV_BENCH_TORCH_JIT") == "1":
-        import warnings
-
-        warnings.filterwarnings("ignore", category=FutureWarning, module="torch")
-        fns["observe"] = torch.jit.script(observe)
-        fns["scripted"] = True
-    _TORCH_FNS = fns
-    return fns
-
-
-def torch_isaacgym(q: np.ndarray, v: np.ndarray):
-    torch = _torch()
-    observe = _torch_fns()["observe"]
-    with torch.no_grad():
-        g0, out = observe(torch.from_numpy(q), torch.from_numpy(v))
-    return g0.numpy(), out.numpy()
 
 
 # ----------------------------------------------------------------------------- workload (a)
@@ -471,67 +383,6 @@ def other_bench(module: str, quick: bool, notes: List[str]) -> Optional[List[dic
         return None
     finally:
         sys.path.remove(str(HERE))
-
-
-# ----------------------------------------------------------------------------- targets
-
-
-def check_targets(rows, gbs, gbs2, ratio, ov, mem, kern, threads) -> List[dict]:
-    """The speed targets, evaluated on this run's largest batch."""
-    big = max(r["frames"] for r in rows)
-
-    def row(impl, dtype):
-        return next(r for r in rows if (r["impl"], r["frames"], r["dtype"]) == (impl, big, dtype))
-
-    out = []
-
-    def add(target, value, met):
-        out.append({"target": target, "value": value, "met": bool(met)})
-
-    for dt in ("float64", "float32"):
-        o, f = row("dirinv out=", dt), row("dirinv fresh", dt)
-        k = kern[dt]
-        for name, g in (
-            ("canonicalize_with_vectors", k["cwv_out_gb_per_s"]),
-            ("to_invariant", k["to_invariant_out_gb_per_s"]),
-        ):
-            add(
-                f"{dt} {name} out= >= 85% of {threads}-thread memcpy",
-                f"{g:.1f} GB/s = {100 * g / gbs2:.0f}% of {gbs2:.1f} GB/s "
-                f"({100 * g / gbs:.0f}% of 1-thread memcpy)",
-                g >= 0.85 * gbs2,
-            )
-        floor = k["cwv_out_s"] + k["fresh_floor_s"]
-        add(
-            f"{dt} fresh <= 1.1x (out= + page-fault floor)",
-            f"{k['cwv_fresh_s'] * 1e3:.1f} ms vs {k['cwv_out_s'] * 1e3:.1f} + "
-            f"{k['fresh_floor_s'] * 1e3:.1f} ms = {k['cwv_fresh_s'] / floor:.2f}x",
-            k["cwv_fresh_s"] <= 1.1 * floor,
-        )
-        x = row("numpy", dt)["seconds"] / o["seconds"]
-        add(f"{dt} out= >= 20x numpy", f"{x:.1f}x", x >= 20)
-        x = row("numpy", dt)["seconds"] / f["seconds"]
-        add(f"{dt} fresh >= 12x numpy", f"{x:.1f}x", x >= 12)
-        peers = [p for p in ("scipy", "torch") if any(r["impl"] == p for r in rows)]
-        for p in peers:
-            x = row(p, dt)["seconds"] / f["seconds"]
-            add(f"{dt} fresh >= 30x {p}", f"{x:.1f}x", x >= 30)
-    for impl in ("dirinv out=", "dirinv fresh"):
-        x = ratio[f"{impl} T={big}"]
-        add(f"{impl}: float32 >= 1.8x float64 frames/s", f"{x:.2f}x", x >= 1.8)
-    t1 = ov["T=1 to_invariant out= us"], ov["T=1 to_invariant fresh us"]
-    add(
-        "to_invariant at T = 1 <= 3 us (out= and fresh)",
-        f"{t1[0]:.2f} us out=, {t1[1]:.2f} us fresh",
-        max(t1) <= 3,
-    )
-    extra = mem["extra_over_outputs_mb"]
-    add(
-        f"peak memory of a {mem['frames']:.0e}-frame float32 call <= outputs + small scratch",
-        f"{extra:+.1f} MB over the outputs",
-        extra <= 64,
-    )
-    return out
 
 
 # ----------------------------------------------------------------------------- printing
