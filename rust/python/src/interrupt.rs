@@ -45,7 +45,11 @@ where
     if frames.saturating_mul(values_per_frame) <= SMALL_VALUES {
         return Ok(f(0, frames).map_err(CoreError)?);
     }
-    let step = (CHUNK_VALUES / values_per_frame.max(1)).max(1);
+    // Equal chunks: a short last chunk would fall under the core's streaming threshold
+    // (a 10^6-frame f32 call ended in a 34 MB chunk written through the cache).
+    let values = frames.saturating_mul(values_per_frame.max(1));
+    let chunks = values.div_ceil(CHUNK_VALUES).max(1);
+    let step = frames.div_ceil(chunks).max(1);
     let mut first: usize = 0;
     loop {
         let end = frames.min(first.saturating_add(step));

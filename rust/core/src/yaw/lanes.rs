@@ -3,10 +3,11 @@
 //! every run is done together, its vectors one row of each run in turn. A single
 //! sequential stream leaves the memory system idle part of the time: on this machine four
 //! interleaved streams move about 1.35x the bytes per second of one in a plain
-//! non-temporal copy. In this kernel two streams do best (about +15% for f64 and +20% for
-//! f32 over one, at 10^6 frames x 24 vectors on two threads); more leave more output lines
-//! half written between turns, which costs f32 (rows of 4.5 cache lines) more than it
-//! gains.
+//! non-temporal copy. Streamed outputs leave every lane through its own [`Stage`] as whole
+//! lines, so turns never leave a line half written. Measured at 10^6 frames x 24 vectors on
+//! two threads, side by side in one process: four lanes move 6-7% more bytes per second
+//! than two (f64 and f32), three and six about as much as four, eight less. Each lane also
+//! asks for its next block's quaternions one block ahead (+2-3%).
 //!
 //! Results are those of the portable kernel ([`super::block`]) bit for bit: the same yaw
 //! block, the same rows (see [`super::simd`]), the same slow path for blocks that fail a
@@ -18,11 +19,12 @@ use super::conventions::DirT;
 use super::rows::first_bad_frame;
 use super::scalar::BLOCK;
 use super::simd::{prefetch_head, rotate_rows, Run};
+use super::stage::Stage;
 use super::stream::stream_fence;
 use crate::real::Real;
 
-/// Memory streams per chunk (measured: 1, 2, 4 and 8; see the module docs).
-const LANES: usize = 2;
+/// Memory streams per chunk (measured: 1, 2, 3, 4, 6 and 8; see the module docs).
+const LANES: usize = 4;
 
 /// The fused kernel on frames `r0..r0 + rows` (see [`super::block`] for the contract).
 ///
@@ -52,10 +54,17 @@ pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
     let mut qscratch = [T::ZERO; 4 * BLOCK];
     // The first unusable frame of the chunk, by a scan (cold: only once something failed).
     let first_bad = || first_bad_frame(quat, vecs, stride, r0, rows, SF);
+    // Streamed outputs leave through one stage per lane, as whole lines (see `stage`).
+    let mut stages: Vec<Stage> = if stream && k > 0 {
+        (0..LANES)
+            .map(|_| Stage::new(stride * core::mem::size_of::<T>()))
+            .collect()
+    } else {
+        Vec::new()
+    };
     for bi in 0..per_lane {
-        let mut runs = [Run::default(); LANES];
-        let mut at = [(0usize, 0usize); LANES]; // (b0, n) of each run
-        let mut nruns = 0;
+        let mut runs = [Run::default(); LANES]; // by lane; `rows: 0` where there is none
+        let mut at = [None; LANES]; // (b0, n) of each lane's run
         for (lane, blk) in b.iter_mut().enumerate().take(lanes) {
             let b0 = (lane * per_lane + bi) * BLOCK;
             if b0 >= rows {
@@ -64,6 +73,8 @@ pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
             let n = BLOCK.min(rows - b0);
             let (first, last) = (r0 + b0, r0 + b0 + n);
             prefetch_head(&vecs[stride * first..stride * last]);
+            // And the quaternions of the lane's next block, for its yaws.
+            prefetch_head(&quat[4 * last..4 * (r0 + rows).min(last + BLOCK)]);
             if !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, blk) {
                 let (oq, ov) = (oq.as_deref_mut(), &mut *ov);
                 if slow_block::<T>(quat, vecs, k, d, Z, SF, r0, b0, n, oq, ov, nan).is_some() {
@@ -80,29 +91,33 @@ pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
             }
             c[lane * BLOCK..lane * BLOCK + n].copy_from_slice(&blk.c[..n]);
             s[lane * BLOCK..lane * BLOCK + n].copy_from_slice(&blk.s[..n]);
-            runs[nruns] = Run {
+            runs[lane] = Run {
                 v0: stride * first,
                 o0: stride * b0,
                 cs0: lane * BLOCK,
                 rows: n,
             };
-            at[nruns] = (b0, n);
-            nruns += 1;
+            at[lane] = Some((b0, n));
         }
-        if nruns == 0 {
+        if at.iter().all(Option::is_none) {
             continue;
         }
         let mut finite = [true; LANES];
+        let st = (!stages.is_empty()).then_some(&mut stages[..]);
         // SAFETY: the caller guarantees AVX2.
-        let done = unsafe {
-            rotate_rows::<T, Z>(vecs, k, &runs[..nruns], &c, &s, ov, stream, &mut finite)
-        };
-        for (i, &(b0, n)) in at[..nruns].iter().enumerate() {
-            if done && finite[i] {
+        let done = unsafe { rotate_rows::<T, Z>(vecs, k, &runs, &c, &s, ov, st, &mut finite) };
+        for (lane, &(b0, n)) in at
+            .iter()
+            .enumerate()
+            .filter_map(|(l, a)| Some((l, a.as_ref()?)))
+        {
+            if done && finite[lane] {
                 continue;
             }
-            if stream {
-                // The redo's plain stores land after the streamed ones.
+            if let Some(st) = stages.get_mut(lane) {
+                // What the lane has staged lands first; the redo's plain stores after the
+                // streamed ones.
+                st.finish(ov);
                 stream_fence();
             }
             let (oq, ov) = (oq.as_deref_mut(), &mut *ov);
@@ -110,6 +125,9 @@ pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
                 return first_bad();
             }
         }
+    }
+    for st in &mut stages {
+        st.finish(ov);
     }
     None
 }

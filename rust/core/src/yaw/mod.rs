@@ -20,6 +20,8 @@ mod lanes;
 mod rows;
 mod scalar;
 mod simd;
+#[cfg(target_arch = "x86_64")]
+mod stage;
 mod stream;
 
 pub use conventions::{Conventions, Direction, OnInvalid, Up};

@@ -1,6 +1,6 @@
 //! The AVX2 row rotation of the fused yaw kernel: one pass over a block's vectors that
-//! loads, checks, rotates and stores (non-temporally for huge outputs), so reads and
-//! writes overlap as in a memcpy.
+//! loads, checks, rotates and stores, so reads and writes overlap as in a memcpy. Huge
+//! outputs go through [`super::stage`], which writes them as whole non-temporal lines.
 //!
 //! Rows are x, y, z, x, y, z, ... (3 `k` values), all rotated by the row's (cos, sin)
 //! about +up. Every output value is `c * v[j] + n * v[partner(j)]`, or `v[j]` itself for
@@ -12,6 +12,8 @@
 //! [`super::scalar::yaw_rotate`], operation for operation (no FMA), so the results are
 //! bitwise identical to the portable path's.
 
+#[cfg(target_arch = "x86_64")]
+use super::stage::Stage;
 #[cfg(target_arch = "x86_64")]
 use super::{conventions::Up, scalar::yaw_rotate};
 #[cfg(target_arch = "x86_64")]
@@ -29,7 +31,9 @@ pub(super) struct Run {
 
 /// Rotates the rows of several runs, one row of each run in turn (several memory streams at
 /// once keep more of the memory system busy than one, as glibc's large memcpy also does;
-/// see [`super::lanes`]). `finite[i]` becomes `false` if some
+/// see [`super::lanes`]). With `stages` (one per run), rows go through them and leave as
+/// whole non-temporal lines ([`super::stage`]); the caller [`Stage::finish`]es them at the
+/// end of its runs. `finite[i]` becomes `false` if some
 /// input value of run `i` is NaN or infinite (its outputs are then garbage and the caller
 /// redoes them), or if the run does not fit the buffers. Returns `false` if `T` has no SIMD
 /// path (nothing done).
@@ -46,18 +50,18 @@ pub(super) unsafe fn rotate_rows<T: Real, const Z: bool>(
     c: &[T],
     s: &[T],
     out: &mut [T],
-    stream: bool,
+    stages: Option<&mut [Stage]>,
     finite: &mut [bool],
 ) -> bool {
     match (T::lanes(vecs), T::lanes(c), T::lanes(s), T::lanes_mut(out)) {
         (Lanes::F64(v), Lanes::F64(c), Lanes::F64(s), LanesMut::F64(o)) => {
             // SAFETY: the caller guarantees AVX2.
-            unsafe { x86::rows_f64::<Z>(v, k, runs, c, s, o, stream, finite) };
+            unsafe { x86::rows_f64::<Z>(v, k, runs, c, s, o, stages, finite) };
             true
         }
         (Lanes::F32(v), Lanes::F32(c), Lanes::F32(s), LanesMut::F32(o)) => {
             // SAFETY: the caller guarantees AVX2.
-            unsafe { x86::rows_f32::<Z>(v, k, runs, c, s, o, stream, finite) };
+            unsafe { x86::rows_f32::<Z>(v, k, runs, c, s, o, stages, finite) };
             true
         }
         _ => false,
@@ -95,7 +99,7 @@ fn rows_tail<T: Real, const Z: bool>(row: &[T], from: usize, c: T, s: T, o: &mut
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{rows_tail, Run};
+    use super::{rows_tail, Run, Stage};
     use core::arch::x86_64::*;
 
     /// Per-lane component pattern of a register that starts at row offset `i` with
@@ -122,8 +126,7 @@ mod x86 {
             $name:ident, $t:ty, $w:expr, $bits:ty, $exp:expr, $lsb:expr,
             $reg:ty, $reg_i:ty, $loadu:ident, $storeu:ident, $set1:ident, $mul:ident, $add:ident,
             $blendv:ident, $cast_to_int:ident, $cast_from_int:ident, $set_int:ident,
-            $addi:ident, $movemask:ident, $stream:ident, $lo:ident, $hi:ident, $join:ident,
-            $stream_half:ident
+            $addi:ident, $movemask:ident
         ) => {
             /// [`super::rotate_rows`] for this type.
             ///
@@ -138,7 +141,7 @@ mod x86 {
                 c: &[$t],
                 s: &[$t],
                 out: &mut [$t],
-                stream: bool,
+                mut stages: Option<&mut [Stage]>,
                 finite: &mut [bool],
             ) {
                 const W: usize = $w;
@@ -170,145 +173,95 @@ mod x86 {
                 // for NaN and infinity (as `Real::none_special`).
                 let exp = $set_int($exp as _);
                 let lsb = $set_int($lsb as _);
+                // One row: `row` (its first value at `base` in `vecs`) rotated by (cr, sr)
+                // into `orow`, plain stores; `false` if some input value is not finite.
+                let row_pass = |row: &[$t], base: usize, orow: &mut [$t], cr: $t, sr: $t| {
+                    if base < d || base + stride + d > len || orow.len() < stride {
+                        return rows_tail::<$t, Z>(row, 0, cr, sr, orow);
+                    }
+                    let mut acc = $set_int(0);
+                    let cv = $set1(cr);
+                    // n: the sine coefficient of the partner: -s for partners at j + D and +s
+                    // at j - D in Z-up; the reverse in Y-up.
+                    let (n_plus, n_minus) = if Z { (-sr, sr) } else { (sr, -sr) };
+                    let (np, nm) = ($set1(n_plus), $set1(n_minus));
+                    let coef = [
+                        $blendv(np, nm, minus[0]),
+                        $blendv(np, nm, minus[1]),
+                        $blendv(np, nm, minus[2]),
+                    ];
+                    let o = orow.as_mut_ptr();
+                    let periods = stride / (3 * W);
+                    // SAFETY (the loads and stores below): `base >= d` and
+                    // `base + stride + d <= len`, so the loads at `g - d .. g + W + d` for
+                    // `g = base + i`, `i + W <= stride`, are inside `vecs`; the stores at
+                    // `i .. i + W` are inside `orow` (`orow.len() >= stride`); AVX2 is
+                    // enabled for this function.
+                    let one = |i: usize, ph: usize, acc: &mut $reg_i| {
+                        let g = base + i;
+                        unsafe {
+                            if ph != 1 {
+                                _mm_prefetch::<_MM_HINT_T0>(
+                                    p.wrapping_add(g + PREFETCH / core::mem::size_of::<$t>())
+                                        .cast::<i8>(),
+                                );
+                            }
+                            let v = $loadu(p.add(g));
+                            let vp = $loadu(p.add(g + d));
+                            let vm = $loadu(p.add(g - d));
+                            let partner = $blendv(vp, vm, minus[ph]);
+                            let rot = $add($mul(cv, v), $mul(coef[ph], partner));
+                            let bits = $cast_to_int(v);
+                            *acc = _mm256_or_si256(*acc, $addi(_mm256_and_si256(bits, exp), lsb));
+                            $storeu(o.add(i), $blendv(rot, v, pass[ph]));
+                        }
+                    };
+                    let (p1, p2) = (W % 3, (2 * W) % 3);
+                    for q in 0..periods {
+                        let i = 3 * W * q;
+                        one(i, 0, &mut acc);
+                        one(i + W, p1, &mut acc);
+                        one(i + 2 * W, p2, &mut acc);
+                    }
+                    rows_tail::<$t, Z>(row, 3 * W * periods, cr, sr, orow)
+                        // The accumulator's sign bits: set where some value was not finite.
+                        && $movemask($cast_from_int(acc)) == 0
+                };
                 let most = runs.iter().map(|r| r.rows).max().unwrap_or(0);
                 for f in finite.iter_mut() {
                     *f = true;
                 }
                 for r in 0..most {
-                    for (run, ok) in runs.iter().zip(finite.iter_mut()) {
+                    for (ri, (run, ok)) in runs.iter().zip(finite.iter_mut()).enumerate() {
                         if r >= run.rows {
                             continue;
                         }
                         let (base, ob, ci) =
                             (run.v0 + r * stride, run.o0 + r * stride, run.cs0 + r);
-                        let (Some(row), Some(orow), Some(&cr), Some(&sr)) = (
-                            vecs.get(base..base + stride),
-                            out.get_mut(ob..ob + stride),
-                            c.get(ci),
-                            s.get(ci),
-                        ) else {
+                        let (Some(row), Some(&cr), Some(&sr)) =
+                            (vecs.get(base..base + stride), c.get(ci), s.get(ci))
+                        else {
                             *ok = false; // cannot happen: the caller's runs fit its buffers
                             continue;
                         };
-                        if base < d || base + stride + d > len {
-                            *ok &= rows_tail::<$t, Z>(row, 0, cr, sr, orow);
+                        let mut stage = stages.as_deref_mut().and_then(|st| st.get_mut(ri));
+                        let dst = match stage.as_deref_mut() {
+                            Some(st) => st.slot(out, ob, stride),
+                            None => out.get_mut(ob..ob + stride),
+                        };
+                        let Some(orow) = dst else {
+                            *ok = false; // cannot happen: as above, and stages fit rows
                             continue;
-                        }
-                        let mut acc = $set_int(0);
-                        let cv = $set1(cr);
-                        // n: the sine coefficient of the partner: -s for partners at j + D and
-                        // +s at j - D in Z-up; the reverse in Y-up.
-                        let (n_plus, n_minus) = if Z { (-sr, sr) } else { (sr, -sr) };
-                        let (np, nm) = ($set1(n_plus), $set1(n_minus));
-                        let coef = [
-                            $blendv(np, nm, minus[0]),
-                            $blendv(np, nm, minus[1]),
-                            $blendv(np, nm, minus[2]),
-                        ];
-                        let o = orow.as_mut_ptr();
-                        let periods = stride / (3 * W);
-                        let addr = o as usize;
-                        // SAFETY (the closures' loads and stores, below): `base >= d` and
-                        // `base + stride + d <= len`, so the loads at `g - d .. g + W + d` for
-                        // `g = base + i`, `i + W <= stride`, are inside `vecs`; the stores at
-                        // `i .. i + W` are inside `orow`; AVX2 is enabled for this function.
-                        let one = |i: usize, ph: usize, acc: &mut $reg_i| -> $reg {
-                            let g = base + i;
-                            unsafe {
-                                if ph != 1 {
-                                    _mm_prefetch::<_MM_HINT_T0>(
-                                        p.wrapping_add(g + PREFETCH / core::mem::size_of::<$t>())
-                                            .cast::<i8>(),
-                                    );
-                                }
-                                let v = $loadu(p.add(g));
-                                let vp = $loadu(p.add(g + d));
-                                let vm = $loadu(p.add(g - d));
-                                let partner = $blendv(vp, vm, minus[ph]);
-                                let rot = $add($mul(cv, v), $mul(coef[ph], partner));
-                                let bits = $cast_to_int(v);
-                                *acc =
-                                    _mm256_or_si256(*acc, $addi(_mm256_and_si256(bits, exp), lsb));
-                                $blendv(rot, v, pass[ph])
-                            }
                         };
-                        // Stores: non-temporal where `stream` and the row is 16-byte aligned
-                        // (a half register first, then whole registers made of the upper half
-                        // of one result and the lower half of the next, so every 32-byte store
-                        // is aligned), else plain.
-                        let mode = match (stream, addr % 32) {
-                            (true, 0) => Store::Stream,
-                            (true, 16) => Store::StreamShifted,
-                            _ => Store::Plain,
-                        };
-                        let mut prev: Option<$reg> = None;
-                        let mut put = |i: usize, a: $reg| {
-                            // SAFETY: as above; `i + W <= stride`, and the shifted stores
-                            // cover `i - W / 2 .. i + W / 2` with `i >= W`.
-                            unsafe {
-                                match mode {
-                                    Store::Stream => $stream(o.add(i), a),
-                                    Store::StreamShifted => match prev {
-                                        None => $stream_half(o.add(i), $lo(a)),
-                                        Some(b) => $stream(o.add(i - W / 2), $join(b, a)),
-                                    },
-                                    Store::Plain => $storeu(o.add(i), a),
-                                }
-                            }
-                            prev = Some(a);
-                        };
-                        let (p1, p2) = (W % 3, (2 * W) % 3);
-                        for q in 0..periods {
-                            let i = 3 * W * q;
-                            put(i, one(i, 0, &mut acc));
-                            put(i + W, one(i + W, p1, &mut acc));
-                            put(i + 2 * W, one(i + 2 * W, p2, &mut acc));
+                        *ok &= row_pass(row, base, orow, cr, sr);
+                        if let Some(st) = stage {
+                            // SAFETY: AVX2 is enabled for this function.
+                            unsafe { st.commit(out) };
                         }
-                        if let (Store::StreamShifted, Some(b)) = (mode, prev) {
-                            // SAFETY: the upper half of the last register, inside `orow`.
-                            unsafe { $stream_half(o.add(3 * W * periods - W / 2), $hi(b)) };
-                        }
-                        *ok &= rows_tail::<$t, Z>(row, 3 * W * periods, cr, sr, orow);
-                        // The sign bits of the accumulator: set where some value was not finite.
-                        *ok &= $movemask($cast_from_int(acc)) == 0;
                     }
                 }
             }
         };
-    }
-
-    /// How a row's results are stored.
-    #[derive(Clone, Copy)]
-    enum Store {
-        Plain,
-        Stream,
-        StreamShifted,
-    }
-
-    /// The upper half of `a` and the lower half of `b`.
-    #[inline(always)]
-    unsafe fn join_pd(a: __m256d, b: __m256d) -> __m256d {
-        _mm256_permute2f128_pd::<0x21>(a, b)
-    }
-    #[inline(always)]
-    unsafe fn join_ps(a: __m256, b: __m256) -> __m256 {
-        _mm256_permute2f128_ps::<0x21>(a, b)
-    }
-    #[inline(always)]
-    unsafe fn lo_pd(x: __m256d) -> __m128d {
-        _mm256_castpd256_pd128(x)
-    }
-    #[inline(always)]
-    unsafe fn hi_pd(x: __m256d) -> __m128d {
-        _mm256_extractf128_pd::<1>(x)
-    }
-    #[inline(always)]
-    unsafe fn lo_ps(x: __m256) -> __m128 {
-        _mm256_castps256_ps128(x)
-    }
-    #[inline(always)]
-    unsafe fn hi_ps(x: __m256) -> __m128 {
-        _mm256_extractf128_ps::<1>(x)
     }
 
     rows_impl!(
@@ -330,12 +283,7 @@ mod x86 {
         _mm256_castsi256_pd,
         _mm256_set1_epi64x,
         _mm256_add_epi64,
-        _mm256_movemask_pd,
-        _mm256_stream_pd,
-        lo_pd,
-        hi_pd,
-        join_pd,
-        _mm_stream_pd
+        _mm256_movemask_pd
     );
     rows_impl!(
         rows_f32,
@@ -356,11 +304,6 @@ mod x86 {
         _mm256_castsi256_ps,
         _mm256_set1_epi32,
         _mm256_add_epi32,
-        _mm256_movemask_ps,
-        _mm256_stream_ps,
-        lo_ps,
-        hi_ps,
-        join_ps,
-        _mm_stream_ps
+        _mm256_movemask_ps
     );
 }

@@ -37,6 +37,39 @@ pub(super) fn stream_copy<T: Copy>(src: &[T], dst: &mut [T]) {
     dst[..n].copy_from_slice(&src[..n]);
 }
 
+/// Writes `src` to `dst` (the same number of bytes, a multiple of 64; `src` 64-byte
+/// aligned, `dst` too) as whole lines, each with two non-temporal 32-byte stores back to
+/// back, so the write-combining buffer leaves full. Does nothing if the sizes or alignments
+/// are not so (callers guarantee they are). Call [`stream_fence`] before the data is
+/// handed to another thread.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+pub(super) unsafe fn stream_lines<T: Copy>(src: &[u8], dst: &mut [T]) {
+    use core::arch::x86_64::{__m256i, _mm256_load_si256, _mm256_stream_si256};
+    let bytes = src.len();
+    if bytes != core::mem::size_of_val(dst)
+        || bytes % 64 != 0
+        || src.as_ptr().align_offset(64) != 0
+        || dst.as_ptr().align_offset(64) != 0
+    {
+        return;
+    }
+    let s = src.as_ptr().cast::<__m256i>();
+    let d = dst.as_mut_ptr().cast::<__m256i>();
+    // SAFETY: `src` has `bytes` readable bytes and `dst` as many writable ones, both
+    // 64-byte aligned (checked above), not overlapping (`&` vs `&mut`); `T: Copy` may be
+    // written bytewise; the caller guarantees AVX2.
+    unsafe {
+        for i in 0..bytes / 32 {
+            _mm256_stream_si256(d.add(i), _mm256_load_si256(s.add(i)));
+        }
+    }
+}
+
 /// Orders the non-temporal stores of [`stream_copy`] before everything after it.
 #[inline]
 pub(super) fn stream_fence() {

@@ -7,6 +7,7 @@
 use super::conventions::Up;
 use super::scalar::yaw_rotate;
 use super::simd::{rotate_rows, Run};
+use super::stage::Stage;
 use crate::real::Real;
 
 /// Values in (-1, 1), with signed zeros and `big` and `tiny` magnitudes mixed in.
@@ -52,7 +53,6 @@ fn check<T: Real>(
     let mut buf = vec![T::ZERO; stride * n + shift + 32];
     let at = buf.as_ptr().align_offset(32) + shift;
     let out = &mut buf[at..at + stride * n];
-    // SAFETY: only called when the CPU has AVX2.
     let run = Run {
         v0: stride * first,
         o0: 0,
@@ -60,13 +60,17 @@ fn check<T: Real>(
         rows: n,
     };
     let mut ok = [true];
+    let mut stages = [Stage::new(stride * core::mem::size_of::<T>())];
+    let st = stream.then_some(&mut stages[..]);
+    // SAFETY: only called when the CPU has AVX2.
     let done = unsafe {
         if z {
-            rotate_rows::<T, true>(vecs, k, &[run], &c, &s, out, stream, &mut ok)
+            rotate_rows::<T, true>(vecs, k, &[run], &c, &s, out, st, &mut ok)
         } else {
-            rotate_rows::<T, false>(vecs, k, &[run], &c, &s, out, stream, &mut ok)
+            rotate_rows::<T, false>(vecs, k, &[run], &c, &s, out, st, &mut ok)
         }
     };
+    stages[0].finish(out);
     assert!(done);
     let ok = Some(ok[0]);
     super::stream::stream_fence();
@@ -157,4 +161,47 @@ fn avx2_rows_report_non_finite_inputs() {
     vecs[80] = 1e300;
     let v32: Vec<f32> = vecs.iter().map(|&x| x as f32).collect();
     check::<f32>(&v32, k, 0, 3, false, false, 2, false);
+}
+
+/// A stage writes exactly the values of its rows, at every alignment and row length, across
+/// gaps between rows (a new run) and with rows larger than a line; nothing around them.
+#[test]
+fn stages_write_their_rows_and_nothing_else() {
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        return;
+    }
+    const SENTINEL: f32 = -7.5;
+    for row in [1usize, 3, 5, 16, 17, 24, 72] {
+        for shift in 0..16 {
+            let mut buf = vec![SENTINEL; 40 * row + 64];
+            let at = buf.as_ptr().align_offset(64) + shift;
+            let out = &mut buf[at..at + 38 * row];
+            let mut stage = Stage::new(row * 4);
+            // Rows 1..=20, then a gap (rows 21, 22 untouched), then rows 23..=36.
+            let rows: Vec<usize> = (1..=20).chain(23..=36).collect();
+            for &r in &rows {
+                let dst = stage.slot(out, r * row, row).expect("a row fits its stage");
+                for (j, x) in dst.iter_mut().enumerate() {
+                    *x = (r * 1000 + j) as f32;
+                }
+                // SAFETY: AVX2 is checked above.
+                unsafe { stage.commit(out) };
+            }
+            stage.finish(out);
+            super::stream::stream_fence();
+            for (i, &x) in out.iter().enumerate() {
+                let (r, j) = (i / row, i % row);
+                let want = if rows.contains(&r) {
+                    (r * 1000 + j) as f32
+                } else {
+                    SENTINEL
+                };
+                assert_eq!(x, want, "row {row} shift {shift}: value {i}");
+            }
+            assert!(buf[..at]
+                .iter()
+                .chain(&buf[at + 38 * row..])
+                .all(|&x| x == SENTINEL));
+        }
+    }
 }
