@@ -16,7 +16,8 @@ folder. Rows, all on the same corpus and in the same process:
 Compute-only and the 1- and 2-worker jobs run in two alternated rounds (one with
 ``--quick``), best of each. MB are input megabytes (1e6 bytes); ``x_compute`` = frames/s
 over the compute-only row. Outputs are fsynced (the job's default, durable across a power
-cut), which costs the 2-worker job about 10-25% here.
+cut): with several workers by the calling process, while the workers compute (about 5% of
+the 2-worker job here; fsync in the workers cost it 10-25%).
 Target: 2 workers end to end >= 1.6x compute-only on one core. Every job's outputs are
 checked to be byte-identical to the 1-worker job's.
 

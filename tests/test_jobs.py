@@ -4,6 +4,7 @@ outputs that survive kill -9, and a resumable job."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import json
 import os
@@ -101,7 +102,7 @@ def test_named_temporary_fallback_when_o_tmpfile_is_missing(tmp_path, monkeypatc
     def boom(*_a, **_k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(np.lib.format, "write_array", boom)
+    monkeypatch.setattr(_files, "_write_member", boom)
     with pytest.raises(KeyboardInterrupt):
         _files.atomic_savez(tmp_path / "y.npz", a=np.zeros(3))
     assert [q.name for q in tmp_path.iterdir()] == ["x.npz"]
@@ -218,3 +219,101 @@ def test_kill_9_leaves_only_complete_outputs_and_the_job_resumes(tmp_path):
     subprocess.run(cmd + [str(out), "--skip-existing"], env=env, check=True, capture_output=True)
     subprocess.run(cmd + [str(ref), "--workers", "1"], env=env, check=True, capture_output=True)
     assert _tree(out) == _tree(ref)
+
+
+def test_is_complete_tells_whole_outputs_from_cut_ones(tmp_path):
+    npz = tmp_path / "a.npz"
+    _files.atomic_savez(npz, compress=False, a=np.arange(100.0), b=np.eye(3))
+    npy = tmp_path / "a.npy"
+    _files.atomic_save_npy(npy, np.arange(12.0).reshape(3, 4))
+    assert _files.is_complete(npz) and _files.is_complete(npy)
+    for p in (npz, npy):
+        whole = p.read_bytes()
+        for cut in (0, 1, len(whole) // 2, len(whole) - 1):
+            p.write_bytes(whole[:cut])
+            assert not _files.is_complete(p), (p.name, cut)
+        p.write_bytes(whole)
+        assert _files.is_complete(p)
+    assert not _files.is_complete(tmp_path / "missing.npz")
+    (tmp_path / "notes.txt").write_text("x")
+    assert _files.is_complete(tmp_path / "notes.txt")
+
+
+def test_skip_existing_redoes_an_output_cut_short(tmp_path):
+    src = _corpus(tmp_path / "in", copies=1)
+    out = tmp_path / "out"
+    paths = cli.collect_paths([src])
+    first = _jobs.run_job(_features_job(out), paths, workers=1)
+    whole = _tree(out)
+    cut = Path(first[0].outputs[0])
+    cut.write_bytes(b"")  # what a power cut can leave of an output not yet synced
+    again = _jobs.run_job(_features_job(out), paths, workers=1, skip_existing=True)
+    assert [r.skipped for r in again] == [False] + [True] * (len(paths) - 1)
+    assert _tree(out) == whole
+
+
+def test_several_workers_leave_the_syncing_to_this_process(tmp_path, monkeypatch):
+    """Workers write without fsync; this process fsyncs every output before reporting it,
+    and the output folder at the end."""
+    synced = []
+    real = _files.fsync_path
+
+    def record(path):
+        synced.append(os.path.abspath(path))
+        real(path)
+
+    monkeypatch.setattr(_jobs, "fsync_path", record)
+    src = _corpus(tmp_path / "in")
+    out = tmp_path / "out"
+    paths = cli.collect_paths([src])
+    seen = []
+
+    def on_outcome(o):  # every output is synced before its Outcome arrives
+        seen.append(all(os.path.abspath(p) in synced for p in o.outputs))
+
+    res = _jobs.run_job(_features_job(out), paths, workers=2, on_outcome=on_outcome)
+    outputs = [os.path.abspath(p) for r in res for p in r.outputs]
+    assert len(outputs) == len(paths) and all(seen)
+    assert sorted(synced) == sorted(outputs + [str(out)])
+    # With sync off, nothing is synced.
+    synced.clear()
+    job = dataclasses.replace(_features_job(tmp_path / "out2"), sync=False)
+    _jobs.run_job(job, paths, workers=2)
+    assert synced == []
+
+
+def test_a_file_that_cannot_be_synced_is_reported_failed(tmp_path, monkeypatch):
+    def broken(path):
+        if str(path).endswith(".npz") and SAMPLES[0].stem in str(path):
+            raise OSError(5, "Input/output error")
+
+    monkeypatch.setattr(_jobs, "fsync_path", broken)
+    src = _corpus(tmp_path / "in", copies=1)
+    res = _jobs.run_job(_features_job(tmp_path / "out"), cli.collect_paths([src]), workers=2)
+    bad = [r for r in res if r.error]
+    assert len(bad) == 1 and SAMPLES[0].stem in bad[0].error
+    assert bad[0].error.endswith("input/output error")
+
+
+@pytest.mark.parametrize(
+    "value",
+    [
+        np.arange(1000.0),
+        np.arange(12, dtype=np.float32).reshape(3, 4),
+        np.arange(12.0).reshape(3, 4).T,  # not C-contiguous: NumPy's own writer
+        np.array("text"),
+        np.zeros((0, 3)),
+        np.float64(2.5),
+        np.array([b"ab", b"c"]),
+    ],
+)
+def test_npz_members_are_the_bytes_numpy_writes(tmp_path, value):
+    ours = tmp_path / "ours.npz"
+    with open(ours, "wb") as f:
+        _files.write_npz(f, {"v": value}, compress=False)
+    with zipfile.ZipFile(ours) as z:
+        member = z.read("v.npy")
+    with open(tmp_path / "np.npy", "wb") as f:
+        np.lib.format.write_array(f, np.asanyarray(value), allow_pickle=False)
+    assert member == (tmp_path / "np.npy").read_bytes()
+    np.testing.assert_array_equal(np.load(ours)["v"], value)

@@ -159,7 +159,24 @@ def write_npz(f: IO[bytes], arrays: Mapping[str, Any], compress: bool = True) ->
             info.compress_type = method
             info.external_attr = 0o600 << 16  # what np.savez's entries carry
             with zf.open(info, "w", force_zip64=True) as entry:
-                np.lib.format.write_array(entry, np.asanyarray(value), allow_pickle=False)
+                _write_member(entry, np.asanyarray(value))
+
+
+def _write_member(entry: IO[bytes], arr: Any) -> None:
+    """``np.lib.format.write_array(entry, arr)``, the same bytes, but a plain C-contiguous
+    array goes to ``entry`` in one write of its own buffer: NumPy copies the data in 16 MiB
+    pieces for anything that is not a real file, which made a stored ``.npz`` cost about
+    twice its ``.npy`` (the zip entry's CRC is the rest)."""
+    fmt = np.lib.format
+    if type(arr) is not np.ndarray or arr.dtype.hasobject or not arr.flags.c_contiguous:
+        fmt.write_array(entry, arr, allow_pickle=False)
+        return
+    header = fmt.header_data_from_array_1_0(arr)
+    try:  # the version write_array picks: 1.0 unless the header does not fit
+        fmt.write_array_header_1_0(entry, header)
+    except ValueError:
+        fmt.write_array_header_2_0(entry, header)
+    entry.write(arr.reshape(-1).view(np.uint8).data)
 
 
 def npz_path(path: Union[str, Path]) -> Path:
@@ -189,6 +206,48 @@ def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
         f.write(data)
 
     return _atomic_write(Path(path), write)
+
+
+def fsync_path(path: Union[str, Path]) -> None:
+    """fsync the file (or folder) at ``path``: makes an output written with ``sync=False``
+    durable later, from any thread or process (the page cache is the system's)."""
+    flags = os.O_RDONLY | (getattr(os, "O_DIRECTORY", 0) if os.path.isdir(path) else 0)
+    fd = os.open(path, flags)
+    try:
+        os.fsync(fd)
+    finally:
+        os.close(fd)
+
+
+def is_complete(path: Union[str, Path]) -> bool:
+    """Whether the output at ``path`` is whole: an ``.npz`` whose zip directory reads and
+    whose members lie inside the file, an ``.npy`` holding all the data its header claims;
+    any other existing file. A file cut short (a power cut before it was synced can leave a
+    name with no data) is not.
+
+    >>> import tempfile, numpy as np
+    >>> p = Path(tempfile.mkdtemp()) / "a.npy"
+    >>> np.save(p, np.arange(4.0)); is_complete(p)
+    True
+    >>> p.write_bytes(p.read_bytes()[:-8]) and is_complete(p)
+    False
+    """
+    p = Path(path)
+    try:
+        size = p.stat().st_size
+        if p.suffix == ".npz":
+            with zipfile.ZipFile(p) as z:
+                return all(i.header_offset + i.compress_size < size for i in z.infolist())
+        if p.suffix == ".npy":
+            fmt = np.lib.format
+            with open(p, "rb") as f:
+                version = fmt.read_magic(f)
+                read = fmt.read_array_header_1_0 if version == (1, 0) else fmt.read_array_header_2_0
+                shape, _, dtype = read(f)
+                return f.tell() + math.prod(shape) * dtype.itemsize == size
+        return p.is_file()
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
+        return False
 
 
 class NpzSizeError(ValueError):

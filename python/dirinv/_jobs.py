@@ -27,12 +27,12 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import IO, Any, Callable, Dict, List, Mapping, Optional, Sequence, Tuple, Union
+from typing import IO, Any, Callable, Dict, List, Mapping, Optional, Sequence, Set, Tuple, Union
 
 import numpy as np
 
 from . import _core
-from ._files import _atomic_write, clean_temporaries, write_npz
+from ._files import _atomic_write, clean_temporaries, fsync_path, is_complete, write_npz
 
 __all__ = ["FileResult", "Job", "Outcome", "Output", "Progress", "run_job"]
 
@@ -75,7 +75,11 @@ class Job:
     functions or ``functools.partial`` of them).
 
     compress : zlib-deflate ``.npz`` entries (else stored: as fast as copying).
-    sync : fsync each output before it is put in place (durable across a power cut).
+    sync : make each output durable (fsync) before it is reported: in the worker, before
+        the output is put in place, with one worker or on Dask; with several local workers,
+        in the calling process after the worker put it in place (so no worker waits for the
+        disk; a power cut can then leave a name without its data, which ``skip_existing``
+        sees and redoes).
     threads : dirinv threads per worker (set in each worker before its first file).
     clean : folders whose leftover temporaries (``.*.dirinv-tmp``) are removed on start.
     """
@@ -229,9 +233,56 @@ def _init_worker(threads: int) -> None:
     _use_threads(threads)
 
 
+class _Syncer:
+    """Makes the workers' outputs durable in this process, off their critical path: each
+    Outcome with outputs is reported once its files are fsynced (by one thread here, while
+    the workers compute the next files), and the output folders are fsynced at the end.
+    A file that cannot be synced is reported as failed."""
+
+    def __init__(self, emit: Emit, enabled: bool):
+        self.emit = emit
+        self.enabled = enabled
+        self.folders: Set[str] = set()
+        self.pool = cf.ThreadPoolExecutor(1, thread_name_prefix="dirinv-sync")
+
+    def __call__(self, o: Outcome) -> None:
+        if self.enabled and o.outputs and o.error is None:
+            self.pool.submit(self._sync, o)
+        else:
+            self.emit(o)
+
+    def _sync(self, o: Outcome) -> None:
+        for path in o.outputs:
+            try:
+                fsync_path(path)
+            except OSError as e:
+                self.emit(dataclasses.replace(o, error=failure_message(path, e)))
+                return
+            self.folders.add(os.path.dirname(os.path.abspath(path)))
+        self.emit(o)
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True)
+        for folder in sorted(self.folders):
+            try:
+                fsync_path(folder)
+            except OSError:
+                pass  # a folder some filesystems cannot fsync; its files are synced
+
+
 def _in_processes(job: Job, todo: Todo, workers: int, emit: Emit) -> None:
     """N spawned worker processes; a pool broken by a dying worker is started again for the
-    files not done, and a file in flight during two breaks is reported as failed."""
+    files not done, and a file in flight during two breaks is reported as failed. The
+    workers write without fsync and this process syncs (:class:`_Syncer`), so a worker
+    never waits for the disk."""
+    syncer = _Syncer(emit, job.sync)
+    try:
+        _pools(dataclasses.replace(job, sync=False), todo, workers, syncer)
+    finally:
+        syncer.close()
+
+
+def _pools(job: Job, todo: Todo, workers: int, emit: Emit) -> None:
     ctx = multiprocessing.get_context("spawn")
     left = list(todo)
     breaks: Dict[int, int] = {}
@@ -299,9 +350,11 @@ def run_job(
         Address of a ``dask.distributed`` scheduler (``tcp://host:8786``); overrides
         ``workers``.
     skip_existing : bool
-        Leave out files whose every target (``job.targets``) exists; such files give an
-        Outcome with ``skipped=True``. Outputs are written atomically, so an existing one is
-        complete: this resumes an interrupted job.
+        Leave out files whose every target (``job.targets``) exists and is whole
+        (:func:`dirinv._files.is_complete`); such files give an Outcome with
+        ``skipped=True``. Outputs are written atomically, so a job killed at any moment
+        leaves only whole ones, and a name left without its data by a power cut is redone:
+        this resumes an interrupted job.
     progress : Progress, optional
         Stepped once per file, with its frames and input bytes.
     on_outcome : callable, optional
@@ -349,7 +402,7 @@ def run_job(
             emit(Outcome(i, str(p), _size(p), error=msg))
             continue
         claimed.update((str(t), str(p)) for t in targets)
-        if skip_existing and targets and all(t.exists() for t in targets):
+        if skip_existing and targets and all(is_complete(t) for t in targets):
             emit(Outcome(i, str(p), _size(p), outputs=[str(t) for t in targets], skipped=True))
             continue
         todo.append((i, p))

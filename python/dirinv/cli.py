@@ -399,7 +399,7 @@ def build_parser() -> argparse.ArgumentParser:
     fe.add_argument(
         "--skip-existing",
         action="store_true",
-        help="leave out clips whose output exists (outputs are atomic: resumes a job)",
+        help="leave out clips whose output exists and is whole (outputs are atomic: resumes a job)",
     )
     _job_options(fe)
     fe.set_defaults(func=cmd_features)
