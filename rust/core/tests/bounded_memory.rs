@@ -120,8 +120,10 @@ fn deepmimic_fast_path_is_bounded_by_the_file() {
     rows.extend_from_slice(b"[1, 2, 3, 4]]}");
     let (peak, r) = peak_of(|| dirinv_core::deepmimic::frames_table(&rows));
     assert_eq!(r.map(|t| (t.rows, t.cols)), Some((20_001, 4)));
+    // (+ 4 KiB: the counter is global, and libtest's other threads allocate a few bytes
+    // now and then; the table itself needs 1.99x here, so 2x alone failed 2 runs in 15.)
     assert!(
-        peak <= 2 * rows.len(),
+        peak <= 2 * rows.len() + 4096,
         "peak {peak} bytes for {} bytes",
         rows.len()
     );

@@ -18,7 +18,7 @@ use super::block::{slow_block, write_quats, yaw_block, Block};
 use super::conventions::DirT;
 use super::rows::first_bad_frame;
 use super::scalar::BLOCK;
-use super::simd::{prefetch_head, rotate_rows, Run};
+use super::simd::{prefetch_head, rotate_rows, rows_per_turn, Run};
 use super::stage::Stage;
 use super::stream::stream_fence;
 use crate::real::Real;
@@ -55,10 +55,10 @@ pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
     // The first unusable frame of the chunk, by a scan (cold: only once something failed).
     let first_bad = || first_bad_frame(quat, vecs, stride, r0, rows, SF);
     // Streamed outputs leave through one stage per lane, as whole lines (see `stage`).
+    let row_bytes = stride * core::mem::size_of::<T>();
+    let turn_bytes = rows_per_turn(row_bytes) * row_bytes;
     let mut stages: Vec<Stage> = if stream && k > 0 {
-        (0..LANES)
-            .map(|_| Stage::new(stride * core::mem::size_of::<T>()))
-            .collect()
+        (0..LANES).map(|_| Stage::new(turn_bytes)).collect()
     } else {
         Vec::new()
     };

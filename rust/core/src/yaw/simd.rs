@@ -31,8 +31,9 @@ pub(super) struct Run {
 
 /// Rotates the rows of several runs, one row of each run in turn (several memory streams at
 /// once keep more of the memory system busy than one, as glibc's large memcpy also does;
-/// see [`super::lanes`]). With `stages` (one per run), rows go through them and leave as
-/// whole non-temporal lines ([`super::stage`]); the caller [`Stage::finish`]es them at the
+/// see [`super::lanes`]); [`rows_per_turn`] rows of a run at a time. With `stages` (one
+/// per run, each made for a turn's bytes), rows go through them and leave as whole
+/// non-temporal lines ([`super::stage`]); the caller [`Stage::finish`]es them at the
 /// end of its runs. `finite[i]` becomes `false` if some
 /// input value of run `i` is NaN or infinite (its outputs are then garbage and the caller
 /// redoes them), or if the run does not fit the buffers. Returns `false` if `T` has no SIMD
@@ -68,6 +69,19 @@ pub(super) unsafe fn rotate_rows<T: Real, const Z: bool>(
     }
 }
 
+/// Bytes of one run's rows done in one turn of [`rotate_rows`], about: one f64 row of 24
+/// vectors; two f32 ones, which moved 7-10% more bytes per second than one (measured side
+/// by side at 10^6 frames x 24 vectors: 512, 576, 864, 1000, 1152 and 2304 bytes; f64 was
+/// flat up to 1000 and lost 4% at 1152 and 17% at 2304).
+const TURN_BYTES: usize = 576;
+
+/// Rows of one run done in one turn of [`rotate_rows`]: as many as fit in [`TURN_BYTES`]
+/// (at least one), so that short rows do not pay a turn's bookkeeping each.
+#[inline]
+pub(super) fn rows_per_turn(row_bytes: usize) -> usize {
+    (TURN_BYTES / row_bytes.max(1)).max(1)
+}
+
 /// Asks for the first [`x86::PREFETCH`] bytes of `xs` (the next block's vectors), so they
 /// arrive while the block's yaws are computed; the row pass then keeps that far ahead.
 #[cfg(target_arch = "x86_64")]
@@ -99,7 +113,7 @@ fn rows_tail<T: Real, const Z: bool>(row: &[T], from: usize, c: T, s: T, o: &mut
 
 #[cfg(target_arch = "x86_64")]
 mod x86 {
-    use super::{rows_tail, Run, Stage};
+    use super::{rows_per_turn, rows_tail, Run, Stage};
     use core::arch::x86_64::*;
 
     /// Per-lane component pattern of a register that starts at row offset `i` with
@@ -231,29 +245,41 @@ mod x86 {
                 for f in finite.iter_mut() {
                     *f = true;
                 }
-                for r in 0..most {
+                if stride == 0 {
+                    return;
+                }
+                let turn = rows_per_turn(stride * core::mem::size_of::<$t>());
+                for r in (0..most).step_by(turn) {
                     for (ri, (run, ok)) in runs.iter().zip(finite.iter_mut()).enumerate() {
                         if r >= run.rows {
                             continue;
                         }
+                        let n = turn.min(run.rows - r);
                         let (base, ob, ci) =
                             (run.v0 + r * stride, run.o0 + r * stride, run.cs0 + r);
-                        let (Some(row), Some(&cr), Some(&sr)) =
-                            (vecs.get(base..base + stride), c.get(ci), s.get(ci))
-                        else {
+                        let (Some(rows), Some(cr), Some(sr)) = (
+                            vecs.get(base..base + n * stride),
+                            c.get(ci..ci + n),
+                            s.get(ci..ci + n),
+                        ) else {
                             *ok = false; // cannot happen: the caller's runs fit its buffers
                             continue;
                         };
                         let mut stage = stages.as_deref_mut().and_then(|st| st.get_mut(ri));
                         let dst = match stage.as_deref_mut() {
-                            Some(st) => st.slot(out, ob, stride),
-                            None => out.get_mut(ob..ob + stride),
+                            Some(st) => st.slot(out, ob, n * stride),
+                            None => out.get_mut(ob..ob + n * stride),
                         };
-                        let Some(orow) = dst else {
-                            *ok = false; // cannot happen: as above, and stages fit rows
+                        let Some(orows) = dst else {
+                            *ok = false; // cannot happen: as above, and stages fit turns
                             continue;
                         };
-                        *ok &= row_pass(row, base, orow, cr, sr);
+                        let each = rows.chunks_exact(stride).zip(orows.chunks_exact_mut(stride));
+                        for (i, ((row, orow), (&cr, &sr))) in
+                            each.zip(cr.iter().zip(sr)).enumerate()
+                        {
+                            *ok &= row_pass(row, base + i * stride, orow, cr, sr);
+                        }
                         if let Some(st) = stage {
                             // SAFETY: AVX2 is enabled for this function.
                             unsafe { st.commit(out) };

@@ -6,7 +6,7 @@
 
 use super::conventions::Up;
 use super::scalar::yaw_rotate;
-use super::simd::{rotate_rows, Run};
+use super::simd::{rotate_rows, rows_per_turn, Run};
 use super::stage::Stage;
 use crate::real::Real;
 
@@ -60,7 +60,8 @@ fn check<T: Real>(
         rows: n,
     };
     let mut ok = [true];
-    let mut stages = [Stage::new(stride * core::mem::size_of::<T>())];
+    let row_bytes = stride * core::mem::size_of::<T>();
+    let mut stages = [Stage::new(rows_per_turn(row_bytes) * row_bytes)];
     let st = stream.then_some(&mut stages[..]);
     // SAFETY: only called when the CPU has AVX2.
     let done = unsafe {
