@@ -17,7 +17,8 @@ Compute-only and the 1- and 2-worker jobs run in two alternated rounds (one with
 ``--quick``), best of each. MB are input megabytes (1e6 bytes); ``x_compute`` = frames/s
 over the compute-only row. Outputs are fsynced (the job's default, durable across a power
 cut): with several workers by the calling process, while the workers compute (about 5% of
-the 2-worker job here; fsync in the workers cost it 10-25%).
+the 2-worker job here; fsync in the workers cost it 10-25%). Stored ``.npz`` files are
+written by dirinv's own zip writer (the same bytes as zipfile's, CRC-32 in Rust).
 Target: 2 workers end to end >= 1.6x compute-only on one core. Every job's outputs are
 checked to be byte-identical to the 1-worker job's.
 

@@ -132,7 +132,7 @@ def test_interrupted_save_leaves_no_file(tmp_path, monkeypatch):
     def boom(*_a, **_k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(_files, "_write_member", boom)
+    monkeypatch.setattr(np.lib.format, "write_array", boom)
     with pytest.raises(KeyboardInterrupt):
         _files.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
     assert list(tmp_path.iterdir()) == []

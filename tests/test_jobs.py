@@ -95,16 +95,19 @@ def test_replacing_a_file_is_atomic_and_leaves_no_temporary(tmp_path):
     assert [q.name for q in tmp_path.iterdir()] == ["x.npz"]
 
 
-def test_named_temporary_fallback_when_o_tmpfile_is_missing(tmp_path, monkeypatch):
+@pytest.mark.parametrize("compress", [True, False])
+def test_named_temporary_fallback_when_o_tmpfile_is_missing(tmp_path, monkeypatch, compress):
     monkeypatch.setattr(_files, "_O_TMPFILE", 0)
     _files.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
 
     def boom(*_a, **_k):
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(_files, "_write_member", boom)
+    # (deflated members go through NumPy's writer, stored ones through ours)
+    monkeypatch.setattr(np.lib.format, "write_array", boom)
+    monkeypatch.setattr(_files, "_npy_parts", boom)
     with pytest.raises(KeyboardInterrupt):
-        _files.atomic_savez(tmp_path / "y.npz", a=np.zeros(3))
+        _files.atomic_savez(tmp_path / "y.npz", compress=compress, a=np.zeros(3))
     assert [q.name for q in tmp_path.iterdir()] == ["x.npz"]
 
 
@@ -295,6 +298,17 @@ def test_a_file_that_cannot_be_synced_is_reported_failed(tmp_path, monkeypatch):
     assert bad[0].error.endswith("input/output error")
 
 
+def _zipfile_npz(path: Path, arrays: dict) -> None:
+    """The stored .npz that zipfile and NumPy write (write_npz's deflate route, stored)."""
+    with open(path, "wb") as f:
+        with zipfile.ZipFile(f, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
+            for name, v in arrays.items():
+                info = zipfile.ZipInfo(f"{name}.npy", date_time=_files.ZIP_DATE)
+                info.external_attr = 0o600 << 16
+                with zf.open(info, "w", force_zip64=True) as entry:
+                    np.lib.format.write_array(entry, np.asanyarray(v), allow_pickle=False)
+
+
 @pytest.mark.parametrize(
     "value",
     [
@@ -307,7 +321,7 @@ def test_a_file_that_cannot_be_synced_is_reported_failed(tmp_path, monkeypatch):
         np.array([b"ab", b"c"]),
     ],
 )
-def test_npz_members_are_the_bytes_numpy_writes(tmp_path, value):
+def test_stored_npz_is_the_bytes_zipfile_and_numpy_write(tmp_path, value):
     ours = tmp_path / "ours.npz"
     with open(ours, "wb") as f:
         _files.write_npz(f, {"v": value}, compress=False)
@@ -317,3 +331,23 @@ def test_npz_members_are_the_bytes_numpy_writes(tmp_path, value):
         np.lib.format.write_array(f, np.asanyarray(value), allow_pickle=False)
     assert member == (tmp_path / "np.npy").read_bytes()
     np.testing.assert_array_equal(np.load(ours)["v"], value)
+    # The whole archive is what zipfile writes (the deflate route's code, stored), for this
+    # member and with more members.
+    for arrays in ({"v": value}, {"v": value, "w": np.arange(5), "ü": np.ones(2)}):
+        _zipfile_npz(tmp_path / "zf.npz", arrays)
+        with open(ours, "wb") as f:
+            _files.write_npz(f, arrays, compress=False)
+        assert ours.read_bytes() == (tmp_path / "zf.npz").read_bytes()
+        with zipfile.ZipFile(ours) as z:
+            assert z.testzip() is None
+
+
+def test_stored_npz_with_more_members_than_a_zip_directory_counts(tmp_path):
+    """Over 65,535 members: the ZIP64 end records, as zipfile writes them."""
+    arrays = {f"m{i}": np.uint8(i % 256) for i in range(70_000)}
+    ours, theirs = tmp_path / "ours.npz", tmp_path / "zf.npz"
+    with open(ours, "wb") as f:
+        _files.write_npz(f, arrays, compress=False)
+    _zipfile_npz(theirs, arrays)
+    assert ours.read_bytes() == theirs.read_bytes()
+    assert int(np.load(ours)["m69999"]) == 69999 % 256

@@ -36,6 +36,7 @@ __all__ = [
     "OverlapError",
     "set_num_threads",
     "get_num_threads",
+    "crc32",
     "yaw_angle",
     "yaw_quat",
     "canonicalize",
@@ -76,6 +77,10 @@ def set_num_threads(n: int) -> None:
 
 def get_num_threads() -> int:
     """The number of worker threads dirinv uses now."""
+
+def crc32(data: npt.NDArray[np.uint8], value: int = 0) -> int:
+    """``zlib.crc32`` of the bytes of a C-contiguous 1-D uint8 array, continuing from
+    ``value``, with the GIL released (several times zlib's speed)."""
 
 def yaw_angle(
     quat: npt.NDArray[_Float],

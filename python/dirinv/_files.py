@@ -17,15 +17,20 @@ byte-for-byte the same whenever and wherever they are written.
 from __future__ import annotations
 
 import errno
+import io
 import math
 import os
+import struct
+import sys
 import tempfile
 import zipfile
 import zlib
 from pathlib import Path
-from typing import IO, Any, BinaryIO, Callable, List, Mapping, Union
+from typing import IO, Any, BinaryIO, Callable, List, Mapping, Tuple, Union
 
 import numpy as np
+
+from . import _core
 
 #: Suffix of the named temporaries (kept distinctive so cleaning never touches user files).
 TMP_SUFFIX = ".dirinv-tmp"
@@ -151,32 +156,109 @@ def write_npz(f: IO[bytes], arrays: Mapping[str, Any], compress: bool = True) ->
     ``np.load``), except that every entry is dated :data:`ZIP_DATE` instead of now, so the
     bytes depend on the arrays alone. ``compress=False`` stores the entries (``ZIP_STORED``:
     as fast as copying), True deflates them (zlib, level 6, one core).
+
+    Stored archives to a seekable file are written here, byte for byte as :mod:`zipfile`
+    writes them (ZIP64 entries), but with each array's buffer written as it is and its
+    CRC-32 from :func:`dirinv._core.crc32`: zipfile's own route (zlib's CRC at about 2 GB/s,
+    NumPy copying the data in 16 MiB pieces) made a stored ``.npz`` cost several times
+    its ``.npy``.
+
+    >>> import io, numpy as np
+    >>> buf = io.BytesIO()
+    >>> write_npz(buf, {"a": np.arange(3.0)}, compress=False)
+    >>> np.load(io.BytesIO(buf.getvalue()))["a"]
+    array([0., 1., 2.])
     """
+    if not compress and f.seekable():
+        _write_stored_npz(f, arrays)
+        return
     method = zipfile.ZIP_DEFLATED if compress else zipfile.ZIP_STORED
     with zipfile.ZipFile(f, mode="w", compression=method, allowZip64=True) as zf:
         for name, value in arrays.items():
             info = zipfile.ZipInfo(f"{name}.npy", date_time=ZIP_DATE)
             info.compress_type = method
-            info.external_attr = 0o600 << 16  # what np.savez's entries carry
+            info.external_attr = _MEMBER_ATTR
             with zf.open(info, "w", force_zip64=True) as entry:
-                _write_member(entry, np.asanyarray(value))
+                np.lib.format.write_array(entry, np.asanyarray(value), allow_pickle=False)
 
 
-def _write_member(entry: IO[bytes], arr: Any) -> None:
-    """``np.lib.format.write_array(entry, arr)``, the same bytes, but a plain C-contiguous
-    array goes to ``entry`` in one write of its own buffer: NumPy copies the data in 16 MiB
-    pieces for anything that is not a real file, which made a stored ``.npz`` cost about
-    twice its ``.npy`` (the zip entry's CRC is the rest)."""
+#: The external attributes of every member (what np.savez's entries carry: rw-------).
+_MEMBER_ATTR = 0o600 << 16
+# The zip records (APPNOTE 4.3), as zipfile packs them.
+_LOCAL = struct.Struct("<4s2B4HL2L2H")
+_CENTRAL = struct.Struct("<4s4B4HL2L5H2L")
+_END = struct.Struct("<4s4H2LH")
+_END64 = struct.Struct("<4sQ2H2L4Q")
+_END64_LOCATOR = struct.Struct("<4sLQL")
+_ZIP64_LIMIT = (1 << 31) - 1
+_ZIP64_VERSION = 45
+_CREATE_SYSTEM = 0 if sys.platform == "win32" else 3  # what zipfile.ZipInfo records
+
+
+def _npy_parts(value: Any) -> Tuple[bytes, Any]:
+    """The ``.npy`` bytes of ``value`` as (header, data): data is the array's own buffer
+    (as uint8, no copy) for a plain C-contiguous array, else everything is in the header."""
+    arr = np.asanyarray(value)
     fmt = np.lib.format
+    out = io.BytesIO()
     if type(arr) is not np.ndarray or arr.dtype.hasobject or not arr.flags.c_contiguous:
-        fmt.write_array(entry, arr, allow_pickle=False)
-        return
+        fmt.write_array(out, arr, allow_pickle=False)
+        return out.getvalue(), np.empty(0, np.uint8)
     header = fmt.header_data_from_array_1_0(arr)
     try:  # the version write_array picks: 1.0 unless the header does not fit
-        fmt.write_array_header_1_0(entry, header)
+        fmt.write_array_header_1_0(out, header)
     except ValueError:
-        fmt.write_array_header_2_0(entry, header)
-    entry.write(arr.reshape(-1).view(np.uint8).data)
+        out = io.BytesIO()
+        fmt.write_array_header_2_0(out, header)
+    return out.getvalue(), arr.reshape(-1).view(np.uint8)
+
+
+def _write_stored_npz(f: IO[bytes], arrays: Mapping[str, Any]) -> None:
+    """:func:`write_npz` with ``compress=False`` to the seekable ``f`` (see there)."""
+    y, mo, d, h, mi, sec = ZIP_DATE
+    dosdate, dostime = (y - 1980) << 9 | mo << 5 | d, h << 11 | mi << 5 | sec // 2
+    central = []
+    start = f.tell()
+    for name, value in arrays.items():
+        header, data = _npy_parts(value)
+        size = len(header) + data.nbytes
+        crc = _core.crc32(data, _core.crc32(np.frombuffer(header, np.uint8)))
+        try:
+            fname, flags = f"{name}.npy".encode("ascii"), 0
+        except UnicodeEncodeError:
+            fname, flags = f"{name}.npy".encode(), 0x800
+        offset = f.tell() - start
+        extra = struct.pack("<HHQQ", 1, 16, size, size)
+        f.write(_LOCAL.pack(
+            b"PK\x03\x04", _ZIP64_VERSION, 0, flags, zipfile.ZIP_STORED, dostime, dosdate,
+            crc, 0xFFFFFFFF, 0xFFFFFFFF, len(fname), len(extra),
+        ))  # fmt: skip
+        f.write(fname + extra + header)
+        f.write(data)
+        big = [size, size] if size > _ZIP64_LIMIT else []
+        at = [offset] if offset > _ZIP64_LIMIT else []
+        zip64 = big + at
+        cextra = struct.pack("<HH" + "Q" * len(zip64), 1, 8 * len(zip64), *zip64) if zip64 else b""
+        central.append(_CENTRAL.pack(
+            b"PK\x01\x02", _ZIP64_VERSION, _CREATE_SYSTEM, _ZIP64_VERSION, 0, flags,
+            zipfile.ZIP_STORED, dostime, dosdate, crc, 0xFFFFFFFF if big else size,
+            0xFFFFFFFF if big else size, len(fname), len(cextra), 0, 0, 0, _MEMBER_ATTR,
+            0xFFFFFFFF if at else offset,
+        ) + fname + cextra)  # fmt: skip
+    cd_offset = f.tell() - start
+    for record in central:
+        f.write(record)
+    count, cd_size = len(central), f.tell() - start - cd_offset
+    if count > 0xFFFF or cd_offset > _ZIP64_LIMIT or cd_size > _ZIP64_LIMIT:
+        end64 = f.tell() - start
+        f.write(_END64.pack(
+            b"PK\x06\x06", 44, _ZIP64_VERSION, _ZIP64_VERSION, 0, 0, count, count,
+            cd_size, cd_offset,
+        ))  # fmt: skip
+        f.write(_END64_LOCATOR.pack(b"PK\x06\x07", 0, end64, 1))
+        count, cd_size = min(count, 0xFFFF), min(cd_size, 0xFFFFFFFF)
+        cd_offset = min(cd_offset, 0xFFFFFFFF)
+    f.write(_END.pack(b"PK\x05\x06", 0, 0, count, count, cd_size, cd_offset, 0))
 
 
 def npz_path(path: Union[str, Path]) -> Path:

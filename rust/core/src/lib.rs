@@ -6,6 +6,7 @@
 //! the `dirinv-python` crate converts arrays and maps [`Error`] to exceptions.
 
 pub mod bvh;
+pub mod crc;
 pub mod deepmimic;
 pub mod error;
 pub mod humanml3d;

@@ -13,6 +13,7 @@ use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
 
 mod bvh;
+mod crc;
 mod deepmimic;
 mod humanml3d;
 mod interrupt;
@@ -147,5 +148,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     deepmimic::register(m)?;
     search::register(m)?;
     humanml3d::register(m)?;
+    crc::register(m)?;
     Ok(())
 }
