@@ -358,3 +358,53 @@ fn interleaved_runs_report_the_first_bad_frame_and_nan_only_bad_rows() {
         }
     }
 }
+
+/// Every value of a streamed output (through the line stages, at every 8-byte alignment of
+/// the output and both dtypes, with both outputs of the fused call) equals the value of the
+/// same frames computed in pieces too small to stream.
+#[test]
+fn streamed_outputs_equal_cached_ones_everywhere() {
+    fn check<T: Real>(frames: usize, shifts: &[usize]) {
+        let k = 24;
+        let stride = 3 * k;
+        let quat: Vec<T> = noise(4 * frames, 7).into_iter().map(T::from_f64).collect();
+        let vecs: Vec<T> = noise(stride * frames, 8)
+            .into_iter()
+            .map(T::from_f64)
+            .collect();
+        let conv = Conventions {
+            up: Up::Y,
+            scalar_first: true,
+            on_invalid: OnInvalid::Raise,
+        };
+        let d = Direction::new([0.3, 0.1, 0.9], Up::Y).unwrap();
+        let (mut wq, mut wv) = (vec![T::ZERO; 4 * frames], vec![T::ZERO; stride * frames]);
+        for r0 in (0..frames).step_by(5_000) {
+            let r1 = frames.min(r0 + 5_000);
+            canonicalize_with_vectors(
+                &quat[4 * r0..4 * r1],
+                &vecs[stride * r0..stride * r1],
+                k,
+                &d,
+                conv,
+                &mut wq[4 * r0..4 * r1],
+                &mut wv[stride * r0..stride * r1],
+            )
+            .unwrap();
+        }
+        for &shift in shifts {
+            let mut oq = vec![T::ZERO; 4 * frames + shift];
+            let mut ov = vec![T::ZERO; stride * frames + shift];
+            let (oq, ov) = (&mut oq[shift..], &mut ov[shift..]);
+            canonicalize_with_vectors(&quat, &vecs, k, &d, conv, oq, ov).unwrap();
+            assert!(oq == &wq[..], "quaternions, shift {shift}");
+            assert!(ov == &wv[..], "vectors, shift {shift}");
+            ov.fill(T::ZERO);
+            to_invariant(&quat, &vecs, k, &d, conv, ov).unwrap();
+            assert!(ov == &wv[..], "to_invariant, shift {shift}");
+        }
+    }
+    // Outputs of 69 MB: over the streaming threshold.
+    check::<f64>(120_000, &[0, 1, 2, 3, 7]);
+    check::<f32>(240_000, &[0, 1, 2, 3, 5, 15]);
+}
