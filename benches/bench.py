@@ -62,7 +62,7 @@ import sys
 import time
 import tracemalloc
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional
+from typing import Any, Callable, Dict, List, Optional, Tuple
 
 import numpy as np
 
@@ -132,25 +132,35 @@ def machine() -> Dict[str, Any]:
     return info
 
 
-def memcpy_gbs(nbytes: int, min_time: float, threads: int = 1) -> float:
-    """np.copyto bandwidth in GB/s, counting bytes read + bytes written; with `threads` > 1,
-    that many Python threads copy one slice each (np.copyto releases the GIL)."""
+def memcpy_fn(nbytes: int, threads: int = 1) -> Tuple[Callable[[], None], int, Any]:
+    """A copy of `nbytes` with np.copyto, one slice per thread (np.copyto releases the GIL):
+    (the copy, bytes read + written, the thread pool to shut down or None)."""
     from concurrent.futures import ThreadPoolExecutor
 
     a = np.ones(nbytes // 8)
     b = np.empty_like(a)
     if threads == 1:
-        t = best_time(lambda: np.copyto(b, a), min_time, min_reps=5)
-    else:
-        parts = np.array_split(np.arange(a.size), threads)
-        cuts = [(int(p[0]), int(p[-1]) + 1) for p in parts]
-        with ThreadPoolExecutor(threads) as pool:
+        return (lambda: np.copyto(b, a)), 2 * a.nbytes, None
+    parts = np.array_split(np.arange(a.size), threads)
+    cuts = [(int(p[0]), int(p[-1]) + 1) for p in parts]
+    pool = ThreadPoolExecutor(threads)
 
-            def copy():
-                list(pool.map(lambda c: np.copyto(b[c[0] : c[1]], a[c[0] : c[1]]), cuts))
+    def copy() -> None:
+        list(pool.map(lambda c: np.copyto(b[c[0] : c[1]], a[c[0] : c[1]]), cuts))
 
-            t = best_time(copy, min_time, min_reps=5)
-    return 2 * a.nbytes / t / 1e9
+    return copy, 2 * a.nbytes, pool
+
+
+def memcpy_gbs(nbytes: int, min_time: float, threads: int = 1) -> float:
+    """np.copyto bandwidth in GB/s, counting bytes read + bytes written; with `threads` > 1,
+    that many Python threads copy one slice each."""
+    copy, moved, pool = memcpy_fn(nbytes, threads)
+    try:
+        t = best_time(copy, min_time, min_reps=5)
+    finally:
+        if pool is not None:
+            pool.shutdown()
+    return moved / t / 1e9
 
 
 # ----------------------------------------------------------------------------- workload (a)
@@ -275,12 +285,16 @@ def page_fault_floor(shapes, dtype) -> None:
         a[:: 4096 // a.itemsize] = 0
 
 
-def kernel_targets(frames: int, min_time: float, rounds: int = 5) -> Dict[str, Dict[str, float]]:
+def kernel_targets(
+    frames: int, min_time: float, threads: int, memcpy_bytes: int, rounds: int = 5
+) -> Dict[str, Dict[str, float]]:
     """Issue-12 numbers at `frames` x 24 vectors per dtype, measured side by side (rounds of
     every case in turn, best of each, so a slow spell of the machine or of its page allocator
     hits them alike): canonicalize_with_vectors with out= and fresh, to_invariant with out=
-    (GB/s of bytes read + written), and the page-fault floor of the fresh outputs."""
+    (GB/s of bytes read + written), the page-fault floor of the fresh outputs, and memcpy of
+    `memcpy_bytes` with `threads` threads (the reference of the bandwidth targets)."""
     res = {}
+    copy, moved, pool = memcpy_fn(memcpy_bytes, threads)
     for dtype in (np.float64, np.float32):
         q, v = inputs(frames, dtype)
         oq, ov = np.empty_like(q), np.empty_like(v)
@@ -292,6 +306,7 @@ def kernel_targets(frames: int, min_time: float, rounds: int = 5) -> Dict[str, D
             "fresh": lambda q=q, v=v: dirinv.canonicalize_with_vectors(q, v, up="z"),
             "ti_out": lambda qz=qz, v=v, ov=ov: dirinv.to_invariant(qz, v, up="z", out=ov),
             "floor": lambda q=q, v=v, dtype=dtype: page_fault_floor([q.shape, v.shape], dtype),
+            "memcpy": copy,
         }
         best = dict.fromkeys(cases, float("inf"))
         for _ in range(rounds):
@@ -303,7 +318,10 @@ def kernel_targets(frames: int, min_time: float, rounds: int = 5) -> Dict[str, D
             "cwv_out_gb_per_s": 2 * (q.nbytes + v.nbytes) / best["out"] / 1e9,
             "to_invariant_out_gb_per_s": (q.nbytes + 2 * v.nbytes) / best["ti_out"] / 1e9,
             "fresh_floor_s": best["floor"],
+            "memcpy_gb_per_s": moved / best["memcpy"] / 1e9,
         }
+    if pool is not None:
+        pool.shutdown()
     return res
 
 
@@ -439,7 +457,7 @@ def main(argv: Optional[List[str]] = None) -> int:
     print(
         f"memcpy (np.copyto of {512 if quick else 1024} MiB, read + write): {gbs:.1f} GB/s with "
         f"1 thread (the reference of every %memcpy below), {gbs2:.1f} GB/s with {threads} "
-        "threads (the reference of the kernel targets)\n"
+        "threads (the kernel targets measure it again, in the same rounds as the kernel)\n"
     )
 
     agree = check_agreement(notes)
@@ -479,7 +497,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         + ", ".join(f"{k} {x:.2f}" for k, x in ratio.items())
     )
     big = max(sizes)
-    kern = kernel_targets(big, 0.05 if quick else 0.5)
+    kern = kernel_targets(big, 0.05 if quick else 0.5, threads, (512 if quick else 1024) << 20)
     for dt in ("float64", "float32"):
         o = next(
             r for r in rows if (r["impl"], r["frames"], r["dtype"]) == ("dirinv out=", big, dt)
@@ -513,7 +531,7 @@ def main(argv: Optional[List[str]] = None) -> int:
         f"{mem['tracemalloc_peak_gb']:.3f} GB, {mem['seconds'] * 1e3:.0f} ms [{mem['method']}]"
     )
 
-    targets = check_targets(rows, gbs, gbs2, ratio, ov, mem, kern, threads)
+    targets = check_targets(rows, gbs, ratio, ov, mem, kern, threads)
     print(f"\ntargets at the largest batch (T = {big}):")
     for t in targets:
         print(f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {t['value']}")

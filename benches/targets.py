@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import List
 
 
-def check_targets(rows, gbs, gbs2, ratio, ov, mem, kern, threads) -> List[dict]:
+def check_targets(rows, gbs, ratio, ov, mem, kern, threads) -> List[dict]:
     """The speed targets, evaluated on this run's largest batch."""
     big = max(r["frames"] for r in rows)
 
@@ -24,11 +24,12 @@ def check_targets(rows, gbs, gbs2, ratio, ov, mem, kern, threads) -> List[dict]:
             ("canonicalize_with_vectors", k["cwv_out_gb_per_s"]),
             ("to_invariant", k["to_invariant_out_gb_per_s"]),
         ):
+            m = k["memcpy_gb_per_s"]  # in the same rounds as the kernel cases
             add(
                 f"{dt} {name} out= >= 85% of {threads}-thread memcpy",
-                f"{g:.1f} GB/s = {100 * g / gbs2:.0f}% of {gbs2:.1f} GB/s "
-                f"({100 * g / gbs:.0f}% of 1-thread memcpy)",
-                g >= 0.85 * gbs2,
+                f"{g:.1f} GB/s = {100 * g / m:.0f}% of {m:.1f} GB/s, memcpy measured in the "
+                f"same rounds ({100 * g / gbs:.0f}% of 1-thread memcpy)",
+                g >= 0.85 * m,
             )
         floor = k["cwv_out_s"] + k["fresh_floor_s"]
         add(
