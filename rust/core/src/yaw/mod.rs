@@ -15,6 +15,7 @@
 
 mod block;
 mod conventions;
+mod fused;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
 mod rows;
@@ -30,7 +31,7 @@ pub(crate) use rows::load;
 use crate::error::{Error, Result};
 use crate::par::for_row_chunks;
 use crate::real::Real;
-use block::yaw_frames;
+use fused::yaw_frames;
 use rows::{fill_nan, quat_error, rename, store};
 use scalar::{map_frames, map_quat_rows, yaw_cs, yaw_quat_of};
 
