@@ -25,13 +25,15 @@ test: ## the README's test command (after an install: make build-dev)
 test-rust: ## the Rust core's own tests
 	cargo test -p dirinv-core
 
-lint: ## rustfmt check, clippy with warnings as errors, ruff
+lint: ## rustfmt check, clippy with warnings as errors, ruff check and ruff format --check
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	ruff check python tests benches
+	ruff format --check python tests benches
 
-fmt: ## format the Rust code (Python is not auto-formatted; `ruff check --fix` sorts imports)
+fmt: ## format the Rust and Python code (cargo fmt, ruff format; `ruff check --fix` sorts imports)
 	cargo fmt --all
+	ruff format python tests benches
 
 typecheck: ## mypy --strict on the package, and the _core.pyi stub against the compiled module
 	# Both always run, so one CI log shows every type error; either one failing fails the verb.

@@ -81,8 +81,14 @@ def humanml3d_process_file(repo: Path) -> Callable[[np.ndarray], np.ndarray]:
         if src.startswith("def uniform_skeleton") or src.startswith("def process_file"):
             exec(src, ns)
     ns.update(
-        l_idx1=5, l_idx2=8, fid_r=[8, 11], fid_l=[7, 10], face_joint_indx=[2, 1, 17, 16],
-        r_hip=2, l_hip=1, joints_num=22,
+        l_idx1=5,
+        l_idx2=8,
+        fid_r=[8, 11],
+        fid_l=[7, 10],
+        face_joint_indx=[2, 1, 17, 16],
+        r_hip=2,
+        l_hip=1,
+        joints_num=22,
         n_raw_offsets=torch.from_numpy(ns["t2m_raw_offsets"]),
         kinematic_chain=ns["t2m_kinematic_chain"],
     )

@@ -14,8 +14,15 @@ def _motion(T=40, up="y", seed=0):
     rng = np.random.default_rng(seed)
     q = random_quats(rng, (T, 2))
     return dirinv.Motion(
-        ["root", "head"], [-1, 0], [[0, 0, 0], [0, 0.5, 0]], 1 / 30, up,
-        rng.normal(size=(T, 3)), q, facing=(1, 0, 0), lateral=(0, 0, 1),
+        ["root", "head"],
+        [-1, 0],
+        [[0, 0, 0], [0, 0.5, 0]],
+        1 / 30,
+        up,
+        rng.normal(size=(T, 3)),
+        q,
+        facing=(1, 0, 0),
+        lateral=(0, 0, 1),
     )
 
 
@@ -109,9 +116,7 @@ def test_motion_with_a_contradicting_up_raises():
     # agreeing or unset: the Motion's own
     np.testing.assert_array_equal(dirinv.yaw_angle(m, up="y"), dirinv.yaw_angle(m))
     mz = _motion(up="z")
-    np.testing.assert_array_equal(
-        dirinv.yaw_angle(mz), dirinv.yaw_angle(mz.root_quat, up="z")
-    )
+    np.testing.assert_array_equal(dirinv.yaw_angle(mz), dirinv.yaw_angle(mz.root_quat, up="z"))
 
 
 def test_motion_with_scalar_first_raises():
@@ -142,12 +147,15 @@ def test_parsed_conventions_are_reused_only_for_the_same_exact_values():
     rng = np.random.default_rng(3)
     q = random_quats(rng, (30,))
     calls = [
-        ("x", None, False, "raise"), ("x", "z", True, "nan"), (" -Z ", "+Y", False, "raise"),
+        ("x", None, False, "raise"),
+        ("x", "z", True, "nan"),
+        (" -Z ", "+Y", False, "raise"),
     ]
     for d, up, sf, pol in calls * 2:  # the second round hits the cache
         got = dirinv.canonicalize(q, d, up=up, scalar_first=sf, on_invalid=pol)
-        want = dirinv.canonicalize(q, np.array(resolve_direction(d)), up=up or "y",
-                                   scalar_first=sf, on_invalid=pol)
+        want = dirinv.canonicalize(
+            q, np.array(resolve_direction(d)), up=up or "y", scalar_first=sf, on_invalid=pol
+        )
         np.testing.assert_array_equal(got, want)
     assert ("x", "z", True, "nan") in _yaw._PARSED
     # Values equal to a cached key but of another type keep their own checks.

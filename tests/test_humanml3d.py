@@ -83,8 +83,9 @@ def _largest_jump(vecs: np.ndarray, sl: slice) -> float:
 def test_target_lengths_are_the_published_clips_bones():
     joints, _ = _published()
     lengths = _skeleton.bone_lengths(joints.astype(np.float64))
-    np.testing.assert_allclose(lengths, np.broadcast_to(humanml3d.TARGET_LENGTHS, lengths.shape),
-                               atol=3e-6)
+    np.testing.assert_allclose(
+        lengths, np.broadcast_to(humanml3d.TARGET_LENGTHS, lengths.shape), atol=3e-6
+    )
 
 
 @needs_hml
@@ -179,13 +180,15 @@ def test_legacy_matches_a_direct_loop_over_frames():
             for j in chain[1:]:
                 local = parent.T @ w[t, j - 1]
                 got = vecs[t, 67 + 6 * (j - 1) : 73 + 6 * (j - 1)]
-                np.testing.assert_allclose(got, np.concatenate([local[:, 0], local[:, 1]]),
-                                           atol=1e-12)
+                np.testing.assert_allclose(
+                    got, np.concatenate([local[:, 0], local[:, 1]]), atol=1e-12
+                )
                 parent = w[t, j - 1]
                 # the bone rotation takes the rest axis onto the bone
                 bone = glob[t, j] - glob[t, _skeleton.PARENTS[j]]
-                np.testing.assert_allclose(w[t, j - 1] @ _skeleton.RAW_OFFSETS[j],
-                                           bone / np.linalg.norm(bone), atol=1e-12)
+                np.testing.assert_allclose(
+                    w[t, j - 1] @ _skeleton.RAW_OFFSETS[j], bone / np.linalg.norm(bone), atol=1e-12
+                )
 
 
 def test_dim_is_close_to_legacy_for_upright_walking():
@@ -259,7 +262,8 @@ def test_gaussian_smooth_matches_scipy():
     ndimage = pytest.importorskip("scipy.ndimage")
     x = np.random.default_rng(0).normal(size=(70, 2))
     np.testing.assert_allclose(
-        _skeleton.gaussian_smooth(x), ndimage.gaussian_filter1d(x, 20, axis=0, mode="nearest"),
+        _skeleton.gaussian_smooth(x),
+        ndimage.gaussian_filter1d(x, 20, axis=0, mode="nearest"),
         atol=1e-12,
     )
 
@@ -269,8 +273,12 @@ def test_gaussian_smooth_matches_scipy():
 
 @pytest.mark.parametrize(
     "shape, words",
-    [((10, 21, 3), r"\(T, 22, 3\).*\(10, 21, 3\)"), ((1, 22, 3), "1 frame"),
-     ((10, 22, 2), r"\(\.\.\., 3\)"), ((22, 3), r"\(T, 22, 3\)")],
+    [
+        ((10, 21, 3), r"\(T, 22, 3\).*\(10, 21, 3\)"),
+        ((1, 22, 3), "1 frame"),
+        ((10, 22, 2), r"\(\.\.\., 3\)"),
+        ((22, 3), r"\(T, 22, 3\)"),
+    ],
 )
 def test_bad_shapes_are_named(shape, words):
     with pytest.raises(ValueError, match=words):

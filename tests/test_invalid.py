@@ -33,8 +33,9 @@ def _repaired(q, bad_q):
 
 def _check(got, want, bad_mask):
     """Rows under ``bad_mask`` (batch shape of ``got``) are all NaN; the others equal."""
-    bad = np.broadcast_to(bad_mask.reshape(bad_mask.shape + (1,) * (got.ndim - bad_mask.ndim)),
-                          got.shape)
+    bad = np.broadcast_to(
+        bad_mask.reshape(bad_mask.shape + (1,) * (got.ndim - bad_mask.ndim)), got.shape
+    )
     assert np.isnan(got[bad]).all()
     np.testing.assert_array_equal(got[~bad], want[~bad])
     assert not np.isnan(got[~bad]).any()
@@ -107,7 +108,8 @@ CALLS = {
     "clearance": lambda **k: dirinv.clearance([0, 0, 0, 1.0], **k),
     "to_invariant": lambda **k: dirinv.to_invariant([0, 0, 0, 1.0], [1.0, 0, 0], **k),
     "canonicalize_with_vectors": lambda **k: dirinv.canonicalize_with_vectors(
-        [[0, 0, 0, 1.0]], [[[1.0, 0, 0]]], **k),
+        [[0, 0, 0, 1.0]], [[[1.0, 0, 0]]], **k
+    ),
     "rotate": lambda **k: dirinv.rotate([0, 0, 0, 1.0], [1.0, 0, 0], **k),
     "multiply": lambda **k: dirinv.multiply([0, 0, 0, 1.0], [0, 0, 0, 1.0], **k),
     "up_in_root": lambda **k: up_in_root([0, 0, 0, 1.0], **k),
@@ -173,8 +175,9 @@ def _motion(T=12):
     root_q = np.stack([0 * t, np.sin(half), 0 * t, np.cos(half)], axis=1)
     lq = np.stack([root_q, np.tile([0.0, 0, 0, 1], (T, 1))], axis=1)
     root_pos = np.c_[t, np.ones(T), 0.5 * t]
-    return dirinv.Motion(["root", "head"], [-1, 0], [[0, 0, 0], [0, 0.5, 0]], 0.1, "y",
-                         root_pos, lq)
+    return dirinv.Motion(
+        ["root", "head"], [-1, 0], [[0, 0, 0], [0, 0.5, 0]], 0.1, "y", root_pos, lq
+    )
 
 
 @pytest.mark.parametrize("kind", ["dim", "dif", "gf"])
@@ -192,8 +195,7 @@ def test_features_skip_invalid_frames(kind, tmp_path):
     f = dirinv.features(bad, direction, kind, invalid="skip")
     keep = np.ones(m.num_frames, bool)
     keep[[3, 7]] = False
-    kept = dirinv.Motion(m.joint_names, m.parents, m.offsets, m.frame_time, "y", rp[keep],
-                         lq[keep])
+    kept = dirinv.Motion(m.joint_names, m.parents, m.offsets, m.frame_time, "y", rp[keep], lq[keep])
     want = dirinv.features(kept, direction, kind)
     assert f.skipped_frames == 2 and want.skipped_frames == 0
     assert f.num_frames == m.num_frames - 2

@@ -197,7 +197,6 @@ def _grid_cases(clips):
     yield random_quat(rng, 5000, 0.3), False, "clustered"
 
 
-
 def _scan_grid(q, samples, scalar_first=False):
     """The grid search through the plain scan instead of the tree (the private switch)."""
     return dirinv.search._motion_direction(

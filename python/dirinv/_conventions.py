@@ -46,8 +46,6 @@ def parse_flag(value: Any, name: str = "scalar_first") -> bool:
     raise TypeError(f"`{name}` must be True or False, got {value!r}.")
 
 
-
-
 #: The values of ``on_invalid`` (batch functions) and ``invalid`` (searches, features).
 ON_INVALID = ("raise", "nan")
 INVALID = ("raise", "skip")

@@ -38,8 +38,7 @@ KEYWORDS = RIG_AXES + SEARCHES
 
 # Axis names parsed once: the hot paths look them up instead of parsing on each call.
 _AXES = {
-    name: parse_direction(name)
-    for name in ("x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z")
+    name: parse_direction(name) for name in ("x", "y", "z", "-x", "-y", "-z", "+x", "+y", "+z")
 }
 
 _HELP = (

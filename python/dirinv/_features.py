@@ -85,9 +85,7 @@ def _usable(motion: Motion, invalid: str) -> Tuple[Motion, int]:
         return motion, 0
     if not ok.any():
         raise ValueError("every frame of `motion` is unusable (zero-norm or non-finite rows).")
-    kept = dataclasses.replace(
-        motion, root_pos=np.asarray(motion.root_pos)[ok], local_quat=lq[ok]
-    )
+    kept = dataclasses.replace(motion, root_pos=np.asarray(motion.root_pos)[ok], local_quat=lq[ok])
     return kept, int((~ok).sum())
 
 

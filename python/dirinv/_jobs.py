@@ -164,9 +164,7 @@ class Progress:
     """A one-line progress bar on stderr (only when stderr is a terminal): files done, input
     frames per second and the time left (from the bytes of input still to go)."""
 
-    def __init__(
-        self, total: int, what: str, enabled: Optional[bool] = None, total_bytes: int = 0
-    ):
+    def __init__(self, total: int, what: str, enabled: Optional[bool] = None, total_bytes: int = 0):
         self.total = total
         self.what = what
         self.done = 0
@@ -316,9 +314,7 @@ def _on_dask(job: Job, todo: Todo, scheduler: str, emit: Emit) -> None:
     client_cls: Any = distributed.Client  # untyped library
     as_completed: Any = distributed.as_completed
     with client_cls(scheduler, set_as_default=False) as client:
-        futures = [
-client.submit(run_one, job, i, p, pure=False) for i, p in todo
-        ]
+        futures = [client.submit(run_one, job, i, p, pure=False) for i, p in todo]
         where = {f.key: (i, p) for f, (i, p) in zip(futures, todo)}
         for fut in as_completed(futures, loop=client.loop):
             i, p = where[fut.key]

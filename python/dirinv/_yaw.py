@@ -21,6 +21,7 @@ Quaternions need not be unit: each is normalised. float32 and float64 are comput
 and returned in the input dtype; other numbers become float64. Any leading batch shape works,
 including empty ones; batch shapes broadcast as in NumPy where two arrays meet.
 """
+
 from __future__ import annotations
 
 from typing import Any, Dict, Optional, Tuple
@@ -58,12 +59,17 @@ _PARSED: Dict[Tuple[str, Optional[str], bool, str], Tuple[Vector3, str, bool, st
 _MAX_PARSED = 64
 
 
-def _setup(quat: Any, direction: Any, up: Any, scalar_first: Any,
-           on_invalid: Any) -> Tuple[np.ndarray, Any, str, bool, Any, str]:
+def _setup(
+    quat: Any, direction: Any, up: Any, scalar_first: Any, on_invalid: Any
+) -> Tuple[np.ndarray, Any, str, bool, Any, str]:
     """The quaternions, the resolved direction, the conventions and the policy of a call."""
     key = None
-    if (type(direction) is str and type(scalar_first) is bool and type(on_invalid) is str
-            and (up is None or type(up) is str)):
+    if (
+        type(direction) is str
+        and type(scalar_first) is bool
+        and type(on_invalid) is str
+        and (up is None or type(up) is str)
+    ):
         key = (direction, up, scalar_first, on_invalid)
         if type(quat) is np.ndarray:
             hit = _PARSED.get(key)
@@ -81,8 +87,16 @@ def _setup(quat: Any, direction: Any, up: Any, scalar_first: Any,
     return q, d, up, sf, motion, policy
 
 
-def _rows_call(fn: Any, quat: Any, direction: Any, up: Any, scalar_first: Any, width: int,
-               out: Any, on_invalid: Any) -> Any:
+def _rows_call(
+    fn: Any,
+    quat: Any,
+    direction: Any,
+    up: Any,
+    scalar_first: Any,
+    width: int,
+    out: Any,
+    on_invalid: Any,
+) -> Any:
     q, d, up, sf, _, policy = _setup(quat, direction, up, scalar_first, on_invalid)
     batch = q.shape[:-1]
     shape = q.shape if width == 4 else batch + ((width,) if width else ())
@@ -149,8 +163,7 @@ def yaw_angle(
     >>> round(float(dirinv.yaw_angle(q)), 6)
     -0.5
     """
-    return _rows_call(_core.yaw_angle, quat, direction, up, scalar_first, 0, out,
-                      on_invalid)
+    return _rows_call(_core.yaw_angle, quat, direction, up, scalar_first, 0, out, on_invalid)
 
 
 def yaw_quat(
@@ -186,8 +199,9 @@ def yaw_quat(
     >>> np.round(dirinv.yaw_quat(q), 6).tolist()   # -0.5 rad about +Y
     [0.0, -0.247404, 0.0, 0.968912]
     """
-    res: np.ndarray = _rows_call(_core.yaw_quat, quat, direction, up, scalar_first, 4, out,
-                      on_invalid)
+    res: np.ndarray = _rows_call(
+        _core.yaw_quat, quat, direction, up, scalar_first, 4, out, on_invalid
+    )
     return res
 
 
@@ -224,8 +238,9 @@ def canonicalize(
     >>> np.round(dirinv.canonicalize(q), 12).tolist()
     [0.0, 0.0, 0.0, 1.0]
     """
-    res: np.ndarray = _rows_call(_core.canonicalize, quat, direction, up, scalar_first, 4, out,
-                      on_invalid)
+    res: np.ndarray = _rows_call(
+        _core.canonicalize, quat, direction, up, scalar_first, 4, out, on_invalid
+    )
     return res
 
 
@@ -263,8 +278,7 @@ def clearance(
     >>> [round(float(a), 6) for a in c]   # X is (up to rounding) vertical, Z horizontal
     [0.0, 1.570796]
     """
-    return _rows_call(_core.clearance, quat, direction, up, scalar_first, 0, out,
-                      on_invalid)
+    return _rows_call(_core.clearance, quat, direction, up, scalar_first, 0, out, on_invalid)
 
 
 def to_invariant(

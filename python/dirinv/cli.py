@@ -53,9 +53,7 @@ MOTION_SUFFIXES = (".bvh", ".txt", ".json", ".npz")
 # ----------------------------------------------------------------------------- files
 
 
-def collect_paths(
-    paths: Sequence[Path], suffixes: Sequence[str] = MOTION_SUFFIXES
-) -> List[Path]:
+def collect_paths(paths: Sequence[Path], suffixes: Sequence[str] = MOTION_SUFFIXES) -> List[Path]:
     """Files given, plus motion files found (recursively, sorted) in folders given.
 
     Folders contribute files with one of ``suffixes``: by default ``.bvh`` files, DeepMimic

@@ -39,7 +39,7 @@ _AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 
 
 def parse_up(up: Any) -> str:
-    """"y" or "z" (case-insensitive, an optional "+"); ``ValueError`` otherwise.
+    """ "y" or "z" (case-insensitive, an optional "+"); ``ValueError`` otherwise.
 
     The reference parses its conventions itself, so that a parsing bug of the package cannot
     hide in both the code and its check.

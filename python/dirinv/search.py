@@ -328,7 +328,11 @@ def clip_of(
 
 
 def _clips(
-    quat: Any, up: Optional[str], scalar_first: Any, facing: Any, lateral: Any,
+    quat: Any,
+    up: Optional[str],
+    scalar_first: Any,
+    facing: Any,
+    lateral: Any,
     invalid: str = "raise",
 ) -> Tuple[bool, List[Clip]]:
     if up is not None:

@@ -91,15 +91,11 @@ def _joints(joints: Any) -> np.ndarray:
     bad = ~np.isfinite(arr).all(axis=-1)
     if bad.any():
         t, j = np.argwhere(bad)[0]
-        raise ValueError(
-            f"joints[{t}, {j}] ({JOINT_NAMES[j]}) is not finite: {arr[t, j].tolist()}"
-        )
+        raise ValueError(f"joints[{t}, {j}] ({JOINT_NAMES[j]}) is not finite: {arr[t, j].tolist()}")
     return arr
 
 
-def features(
-    joints: Any, *, mode: str = "legacy", feet_threshold: float = 0.002
-) -> np.ndarray:
+def features(joints: Any, *, mode: str = "legacy", feet_threshold: float = 0.002) -> np.ndarray:
     """HumanML3D's 263-dimensional feature vectors of a clip of 22 joint positions.
 
     Parameters

@@ -33,7 +33,28 @@ CHAINS: Tuple[Tuple[int, ...], ...] = (
 )
 #: Parent of every joint (-1 for the pelvis), from the chains.
 PARENTS: Tuple[int, ...] = (
-    -1, 0, 0, 0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 9, 9, 12, 13, 14, 16, 17, 18, 19
+    -1,
+    0,
+    0,
+    0,
+    1,
+    2,
+    3,
+    4,
+    5,
+    6,
+    7,
+    8,
+    9,
+    9,
+    9,
+    12,
+    13,
+    14,
+    16,
+    17,
+    18,
+    19,
 )
 #: Joints whose rotation HumanML3D's inverse kinematics takes relative to the root's yaw,
 #: not to their parent: the first joint of every chain (so the collars too, not spine3).

@@ -68,8 +68,10 @@ def _json_loads(path: str, text: str) -> Any:
     except RecursionError:
         line = _nesting_line(text, _MAX_NESTING)
         raise MotionFileError(
-            path, line, "JSON nested too deep for Python's parser (this line is past "
-            f"{_MAX_NESTING} levels; a DeepMimic file has 3)"
+            path,
+            line,
+            "JSON nested too deep for Python's parser (this line is past "
+            f"{_MAX_NESTING} levels; a DeepMimic file has 3)",
         ) from None
 
 

@@ -165,7 +165,7 @@ _AXIS_NAMES = {(1, 0, 0): "x", (0, 1, 0): "y", (0, 0, 1): "z"}
 
 
 def axis_label(r: FloatArray) -> Optional[str]:
-    """"+x", "-z", ... when ``r`` is a signed root axis, else None."""
+    """ "+x", "-z", ... when ``r`` is a signed root axis, else None."""
     for v, n in _AXIS_NAMES.items():
         if np.allclose(r, v, atol=1e-12):
             return "+" + n
@@ -198,4 +198,3 @@ def runs(mask: NDArray[np.bool_]) -> List[Tuple[int, int]]:
     m = np.concatenate([[False], mask, [False]]).astype(np.int8)
     d = np.diff(m)
     return list(zip(np.nonzero(d == 1)[0].tolist(), np.nonzero(d == -1)[0].tolist()))
-
