@@ -319,6 +319,9 @@ def _zipfile_npz(path: Path, arrays: dict) -> None:
         np.zeros((0, 3)),
         np.float64(2.5),
         np.array([b"ab", b"c"]),
+        np.arange(6, dtype=">f8").reshape(2, 3),  # big-endian: the bytes as they are
+        np.array([True, False, True]),
+        np.zeros(3, dtype=[("a", "<f4"), ("b", "<i8")]),  # structured
     ],
 )
 def test_stored_npz_is_the_bytes_zipfile_and_numpy_write(tmp_path, value):

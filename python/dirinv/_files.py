@@ -292,8 +292,16 @@ def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
 
 def fsync_path(path: Union[str, Path]) -> None:
     """fsync the file (or folder) at ``path``: makes an output written with ``sync=False``
-    durable later, from any thread or process (the page cache is the system's)."""
-    flags = os.O_RDONLY | (getattr(os, "O_DIRECTORY", 0) if os.path.isdir(path) else 0)
+    durable later, from any thread or process (the page cache is the system's). Windows
+    syncs only files opened for writing and cannot open a folder: there a folder is left
+    alone and a file is opened read-write."""
+    is_dir = os.path.isdir(path)
+    if is_dir and os.name == "nt":
+        return
+    if is_dir:
+        flags = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0)
+    else:
+        flags = os.O_RDWR if os.name == "nt" else os.O_RDONLY
     fd = os.open(path, flags)
     try:
         os.fsync(fd)
