@@ -115,6 +115,10 @@ fn is_blank(text: &[u8]) -> bool {
 /// Frames per parallel task.
 const FRAMES_PER_TASK: usize = 64;
 
+/// Lines between two looks at the Ctrl-C flag while the frame lines are located (a scan of
+/// about a millisecond; the parse proper looks once per task).
+const INTERRUPT_LINES: usize = 1 << 16;
+
 /// Reads the frame lines after the header (the lexer stands just after `Frame Time:`) and
 /// assembles the parsed file.
 pub(super) fn parse_frames(data: &[u8], lx: &Lexer<'_>, h: Header) -> Result<Bvh, ParseError> {
@@ -154,6 +158,10 @@ pub(super) fn parse_frames(data: &[u8], lx: &Lexer<'_>, h: Header) -> Result<Bvh
     // fine, so the error is always the first bad line of the file.
     let mut count_error: Option<ParseError> = None;
     while pos < data.len() {
+        if number % INTERRUPT_LINES == 0 && crate::interrupt::requested() {
+            // Ctrl-C (the binding raised the stop flag): the caller raises KeyboardInterrupt.
+            return Err(ParseError::new(0, "interrupted"));
+        }
         let end = data[pos..]
             .iter()
             .position(|&b| b == b'\n')
@@ -235,13 +243,22 @@ pub(super) fn parse_frames(data: &[u8], lx: &Lexer<'_>, h: Header) -> Result<Bvh
         v.resize(n, 0.0);
         Ok(v)
     };
+    let stop = || {
+        if crate::interrupt::requested() {
+            return Err(ParseError::new(0, "interrupted"));
+        }
+        Ok(())
+    };
+    stop()?;
     let mut local_quat = zeros(quat_len)?;
+    stop()?;
     let mut root_pos = zeros(t_count * 3)?;
     let mut local_pos = if with_local_pos {
         zeros(t_count * j_count * 3)?
     } else {
         Vec::new()
     };
+    stop()?;
     let lpos_stride = if with_local_pos { j_count * 3 } else { 0 };
     let no_channels = plan.ncols == 0;
 
