@@ -158,6 +158,19 @@ pub(super) fn yaw_block<T: Real, const Z: bool, const SF: bool>(
     b.n2[..n.min(BLOCK)].iter().all(|&n2| n2 >= lo && n2 <= hi)
 }
 
+/// What every chunk of one call of the fused kernel reads: the whole call's quaternions
+/// and vectors (`k` per frame), the direction, whether outputs are streamed (`stream`)
+/// and whether unusable rows become NaN (`nan`) rather than an error.
+#[derive(Clone, Copy)]
+pub(super) struct Inputs<'a, T> {
+    pub(super) quat: &'a [T],
+    pub(super) vecs: &'a [T],
+    pub(super) k: usize,
+    pub(super) d: &'a DirT<T>,
+    pub(super) stream: bool,
+    pub(super) nan: bool,
+}
+
 /// Block `b0..b0 + n` of the chunk that starts at frame `r0` (whose outputs are `oq`, `ov`)
 /// after it failed the fast checks, off the hot loop: its first unusable frame (unless
 /// `nan`), else the block redone frame by frame through the scalar path (`load`, `yaw_cs`,
@@ -168,10 +181,7 @@ pub(super) fn yaw_block<T: Real, const Z: bool, const SF: bool>(
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
 pub(super) fn slow_block<T: Real>(
-    quat: &[T],
-    vecs: &[T],
-    k: usize,
-    d: &DirT<T>,
+    inp: Inputs<'_, T>,
     z_up: bool,
     sf: bool,
     r0: usize,
@@ -179,8 +189,15 @@ pub(super) fn slow_block<T: Real>(
     n: usize,
     oq: Option<&mut [T]>,
     ov: &mut [T],
-    nan: bool,
 ) -> Option<usize> {
+    let Inputs {
+        quat,
+        vecs,
+        k,
+        d,
+        nan,
+        ..
+    } = inp;
     let stride = 3 * k;
     let first = r0 + b0;
     let mut oq = oq.map(|o| &mut o[4 * b0..4 * (b0 + n)]);
@@ -246,20 +263,22 @@ pub(super) fn write_quats<T: Real, const SF: bool>(
 /// of each frame rotated by them into `ov`. `Z` and `SF` fix the conventions at compile
 /// time. Returns the first unusable frame, or with `nan` writes NaN for it (through
 /// `slow_block`, so the policy costs nothing on blocks that pass the checks).
-#[allow(clippy::too_many_arguments)]
 #[inline(always)]
 pub(super) fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
-    quat: &[T],
-    vecs: &[T],
-    k: usize,
-    d: &DirT<T>,
+    inp: Inputs<'_, T>,
     r0: usize,
     rows: usize,
     mut oq: Option<&mut [T]>,
     ov: &mut [T],
-    stream: bool,
-    nan: bool,
 ) -> Option<usize> {
+    let Inputs {
+        quat,
+        vecs,
+        k,
+        d,
+        stream,
+        ..
+    } = inp;
     let stride = 3 * k;
     let mut b = Block::<T>::new();
     // With `stream`, each block's vectors are rotated into this L1-sized scratch and then
@@ -276,20 +295,7 @@ pub(super) fn yaw_frames_chunk<T: Real, const Z: bool, const SF: bool>(
         let vblk = &vecs[stride * first..stride * last];
         let special = !T::none_special(vblk);
         if special || !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, &mut b) {
-            let bad = slow_block::<T>(
-                quat,
-                vecs,
-                k,
-                d,
-                Z,
-                SF,
-                r0,
-                b0,
-                n,
-                oq.as_deref_mut(),
-                ov,
-                nan,
-            );
+            let bad = slow_block::<T>(inp, Z, SF, r0, b0, n, oq.as_deref_mut(), ov);
             if bad.is_some() {
                 return bad;
             }

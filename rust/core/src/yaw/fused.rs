@@ -3,7 +3,7 @@
 //! the CPU has it, else the portable one ([`super::block`]), with streaming stores for huge
 //! outputs.
 
-use super::block::yaw_frames_chunk;
+use super::block::{yaw_frames_chunk, Inputs};
 use super::conventions::{Conventions, DirT, Direction, Up};
 #[cfg(target_arch = "x86_64")]
 use super::lanes::fused_chunk;
@@ -33,18 +33,24 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
     let stream = cfg!(target_arch = "x86_64")
         && (wide || core::mem::size_of::<T>() == 8)
         && core::mem::size_of_val(ov) >= STREAM_BYTES;
+    let inp = Inputs {
+        quat,
+        vecs,
+        k,
+        d,
+        stream,
+        nan,
+    };
     let chunk = |r0: usize, rows: usize, oq: Option<&mut [T]>, ov: &mut [T]| {
         #[cfg(target_arch = "x86_64")]
         let bad = if wide {
             // SAFETY: `wide_simd` checked at run time that this CPU has AVX2.
-            unsafe {
-                yaw_frames_chunk_avx2::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
-            }
+            unsafe { yaw_frames_chunk_avx2::<T, Z, SF>(inp, r0, rows, oq, ov) }
         } else {
-            yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan)
+            yaw_frames_chunk::<T, Z, SF>(inp, r0, rows, oq, ov)
         };
         #[cfg(not(target_arch = "x86_64"))]
-        let bad = yaw_frames_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan);
+        let bad = yaw_frames_chunk::<T, Z, SF>(inp, r0, rows, oq, ov);
         if stream {
             stream_fence();
         }
@@ -85,21 +91,15 @@ fn wide_simd() -> bool {
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
 unsafe fn yaw_frames_chunk_avx2<T: Real, const Z: bool, const SF: bool>(
-    quat: &[T],
-    vecs: &[T],
-    k: usize,
-    d: &DirT<T>,
+    inp: Inputs<'_, T>,
     r0: usize,
     rows: usize,
     oq: Option<&mut [T]>,
     ov: &mut [T],
-    stream: bool,
-    nan: bool,
 ) -> Option<usize> {
     // SAFETY: this function's caller guarantees AVX2.
-    unsafe { fused_chunk::<T, Z, SF>(quat, vecs, k, d, r0, rows, oq, ov, stream, nan) }
+    unsafe { fused_chunk::<T, Z, SF>(inp, r0, rows, oq, ov) }
 }
 
 /// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).

@@ -14,8 +14,7 @@
 //! check. Under `OnInvalid::Raise` the first unusable frame of the chunk is found by a scan
 //! when any block fails, since blocks are not visited in frame order.
 
-use super::block::{slow_block, write_quats, yaw_block, Block};
-use super::conventions::DirT;
+use super::block::{slow_block, write_quats, yaw_block, Block, Inputs};
 use super::rows::first_bad_frame;
 use super::scalar::BLOCK;
 use super::simd::{prefetch_head, rotate_rows, rows_per_turn, Run};
@@ -32,19 +31,21 @@ const LANES: usize = 4;
 /// The CPU must support AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-#[allow(clippy::too_many_arguments)]
 pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
-    quat: &[T],
-    vecs: &[T],
-    k: usize,
-    d: &DirT<T>,
+    inp: Inputs<'_, T>,
     r0: usize,
     rows: usize,
     mut oq: Option<&mut [T]>,
     ov: &mut [T],
-    stream: bool,
-    nan: bool,
 ) -> Option<usize> {
+    let Inputs {
+        quat,
+        vecs,
+        k,
+        d,
+        stream,
+        ..
+    } = inp;
     let stride = 3 * k;
     let blocks = rows.div_ceil(BLOCK);
     let lanes = blocks.clamp(1, LANES);
@@ -77,7 +78,7 @@ pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
             prefetch_head(&quat[4 * last..4 * (r0 + rows).min(last + BLOCK)]);
             if !yaw_block::<T, Z, SF>(&quat[4 * first..4 * last], d, blk) {
                 let (oq, ov) = (oq.as_deref_mut(), &mut *ov);
-                if slow_block::<T>(quat, vecs, k, d, Z, SF, r0, b0, n, oq, ov, nan).is_some() {
+                if slow_block::<T>(inp, Z, SF, r0, b0, n, oq, ov).is_some() {
                     return first_bad();
                 }
                 continue;
@@ -121,7 +122,7 @@ pub(super) unsafe fn fused_chunk<T: Real, const Z: bool, const SF: bool>(
                 stream_fence();
             }
             let (oq, ov) = (oq.as_deref_mut(), &mut *ov);
-            if slow_block::<T>(quat, vecs, k, d, Z, SF, r0, b0, n, oq, ov, nan).is_some() {
+            if slow_block::<T>(inp, Z, SF, r0, b0, n, oq, ov).is_some() {
                 return first_bad();
             }
         }
