@@ -4,8 +4,14 @@ The corpus is COPIES copies of the shared clips (``../shared/data/bvh/*.bvh`` an
 DeepMimic clips of ``../shared/data/deepmimic``, not the character file) in a temporary
 folder. Rows, all on the same corpus and in the same process:
 
-- ``compute-only, 1 core``: read + features of every file in this process with one dirinv
-  thread, nothing written (the reference of every ratio);
+- ``compute-only, 1 core``: read + features of every file with one dirinv thread, nothing
+  written, in one fresh worker process started the way the job starts its workers
+  (``spawn``, the same initializer): the reference of every ratio, measured under the
+  workers' own conditions;
+- ``compute-only, 1 core (this process)``: the same loop in this process, for comparison.
+  Its speed depends on what the process did before: in the full harness, after the torch
+  section, it ran about 13% faster than in a fresh process (4.7 s against 5.4 s, the
+  2-worker job unchanged), which moved the ratio from 1.7x to 1.5x;
 - ``job, 1 worker`` (in this process, its default dirinv threads, writes overlapped by a
   writer thread) / ``job, 2 workers``: :func:`dirinv._jobs.run_job` end to end (read,
   compute, write ``.npz``), stored entries (``--compress none``, the CLI default), and
@@ -13,7 +19,7 @@ folder. Rows, all on the same corpus and in the same process:
 - ``dask LocalCluster 2x1``: the same job on ``dask.distributed.LocalCluster(n_workers=2,
   threads_per_worker=1)`` (when dask is installed), cluster start-up not counted.
 
-Compute-only and the 1- and 2-worker jobs run in two alternated rounds (one with
+Both compute-only rows and the 1- and 2-worker jobs run in two alternated rounds (one with
 ``--quick``), best of each. MB are input megabytes (1e6 bytes); ``x_compute`` = frames/s
 over the compute-only row. Outputs are fsynced (the job's default, durable across a power
 cut): with several workers by the calling process, while the workers compute (about 5% of
@@ -28,15 +34,17 @@ checked to be byte-identical to the 1-worker job's.
 from __future__ import annotations
 
 import argparse
+import concurrent.futures as cf
 import functools
 import json
+import multiprocessing
 import os
 import shutil
 import sys
 import tempfile
 import time
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, Tuple
 
 SHARED = Path(os.environ.get("DIRINV_SHARED") or Path(__file__).parents[1] / ".." / "shared")
 DATA = SHARED / "data"
@@ -61,6 +69,16 @@ def make_corpus(folder: Path, copies: int) -> List[Path]:
             shutil.copyfile(p, q)
             out.append(q)
     return sorted(out)
+
+
+def _compute_only(paths: List[Path], out: Path) -> Tuple[float, int]:
+    """Seconds and frames of read + features of every file, one after another, nothing
+    written (``features_file`` only computes; the job writes)."""
+    from dirinv import _tasks
+
+    t0 = time.perf_counter()
+    frames = sum(_tasks.features_file(p, out_dir=out).frames for p in paths)
+    return time.perf_counter() - t0, frames
 
 
 def _digest(folder: Path) -> Dict[str, bytes]:
@@ -101,14 +119,18 @@ def run(quick: bool) -> List[Dict[str, Any]]:
             return rows[old] if old is not None else r
 
         def compute_only() -> None:
+            # In a worker process of the job's own kind: spawned, one dirinv thread.
+            ctx = multiprocessing.get_context("spawn")
+            with cf.ProcessPoolExecutor(
+                1, mp_context=ctx, initializer=_jobs._init_worker, initargs=(1,)
+            ) as pool:
+                seconds, frames = pool.submit(_compute_only, paths, tmp / "unused").result()
+            row("compute-only, 1 core", seconds, frames)
             dirinv.set_num_threads(1)
-            t0 = time.perf_counter()
-            frames = 0
-            for p in paths:
-                res = _tasks.features_file(p, out_dir=tmp / "unused")
-                frames += res.frames
-            row("compute-only, 1 core", time.perf_counter() - t0, frames)
-            dirinv.set_num_threads(threads)  # the job's own threads: the user's default
+            try:
+                row("compute-only, 1 core (this process)", *_compute_only(paths, tmp / "unused"))
+            finally:
+                dirinv.set_num_threads(threads)  # the job's own threads: the user's default
 
         def job(config: str, out: Path, **kw: Any) -> None:
             compress = kw.pop("compress", False)
