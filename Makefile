@@ -25,9 +25,10 @@ test: ## the README's test command (after an install: make build-dev)
 test-rust: ## the Rust core's own tests
 	cargo test -p dirinv-core
 
-lint: ## rustfmt check, clippy with warnings as errors, ruff check and ruff format --check
+lint: ## rustfmt check, clippy and rustdoc with warnings as errors, ruff check and ruff format --check
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
+	RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --document-private-items --quiet
 	ruff check python tests benches
 	ruff format --check python tests benches
 

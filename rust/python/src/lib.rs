@@ -2,9 +2,9 @@
 //!
 //! The Python package (`python/dirinv`) checks shapes, broadcasts and allocates; this crate
 //! receives C-contiguous `float32`/`float64` buffers (any shape, read flat), copies an
-//! input that overlaps an output, refuses overlapping outputs ([`OverlapError`]), releases the GIL around every
-//! batch call (`py.detach`), runs the core inside dirinv's rayon pool and maps the core's
-//! one error enum to Python exceptions in one place ([`CoreError`]).
+//! input that overlaps an output, refuses overlapping outputs (`OverlapError`), releases
+//! the GIL around every batch call (`py.detach`), runs the core inside dirinv's rayon pool
+//! and maps the core's one error enum to Python exceptions in one place (`CoreError`).
 
 use std::sync::{Arc, Mutex};
 

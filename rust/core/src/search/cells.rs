@@ -167,7 +167,7 @@ impl Cells {
         i
     }
 
-    /// The cell a frame is binned in (as [`Cells::cell`], through [`Cells::index`]).
+    /// The cell a frame is binned in (as `Cells::cell`, a test helper, through [`Cells::index`]).
     #[inline]
     fn bin(&self, p: [f64; 3]) -> usize {
         let a = [p[0].abs(), p[1].abs(), p[2].abs()];

@@ -18,9 +18,9 @@ pub enum Clip<'a> {
 /// Which search a [`Job`] runs on every clip.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Method {
-    /// [`grid`] over a lattice of `samples` directions.
+    /// [`grid()`] over a lattice of `samples` directions.
     Grid { samples: usize, accel: GridAccel },
-    /// [`exact`].
+    /// [`exact()`].
     Exact,
     /// [`auto`].
     Auto,
@@ -35,7 +35,7 @@ pub enum Method {
 pub struct Job {
     pub conv: Conventions,
     pub method: Method,
-    /// The facing axis: the preferred sign of [`exact`], the first rule of [`auto`], the
+    /// The facing axis: the preferred sign of [`exact()`], the first rule of [`auto`], the
     /// direction [`Method::Score`] scores.
     pub facing: [f64; 3],
     /// The lateral axis: the second rule of [`auto`].

@@ -16,7 +16,7 @@
 //! the origin among those whose normal lies in an open sub-cell is the optimum; it is still
 //! checked against every frame, and any doubt (a refuted facet, a degenerate `Q`, more open
 //! cells than the budget, a grid that does not fit `rho_l`) returns `None`, leaving the
-//! answer to the certified refinement of [`super::exact`].
+//! answer to the certified refinement of [`super::exact()`].
 //!
 //! Finding covering frames is the cheap part: each cell looks for a frame within
 //! `rho_l - s` of its centre among those binned in it, then ring by ring among those binned
@@ -56,7 +56,7 @@ const OPEN_MIN: f64 = 4096.0;
 const MAX_CELLS_PER_FRAME: usize = 4;
 
 /// The clearance of the optimum of `n` uniformly random frames, roughly: the grid is sized
-/// for it, and [`super::exact`] tries this filter only on clips near it.
+/// for it, and [`super::exact()`] tries this filter only on clips near it.
 pub(crate) fn expected_clearance(n: usize) -> f64 {
     let n = n.max(2) as f64;
     (2.4 * n.ln() / n).sqrt()

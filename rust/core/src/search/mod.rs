@@ -5,7 +5,7 @@
 //! candidate `r` has clearance `c(r) = min_t arccos |r . p_t|`, the angle between `g_t(r)`
 //! and the vertical line at the clip's worst frame. Three searches maximise it:
 //!
-//! - [`grid`]: the paper's Algorithm 1. The `N` directions of the antipodally symmetric
+//! - [`grid()`]: the paper's Algorithm 1. The `N` directions of the antipodally symmetric
 //!   spherical Fibonacci lattice ([`fibonacci_sphere`]) are each scored by their worst frame,
 //!   `max_t |r . p_t|` (no `arccos` in the loop; `c(r) = c(-r)`, so only the first
 //!   `ceil(N / 2)` lattice points are scored), candidates in parallel, and the best (lowest
@@ -14,7 +14,7 @@
 //!   answer. [`GridAccel::Tree`] visits the frames through a tree of bounding cones
 //!   (nearest frames first, cones that cannot matter skipped) and returns bit-for-bit the
 //!   answer of the plain structure-of-arrays scan [`GridAccel::Scan`].
-//! - [`exact`]: the optimum over the whole sphere. `max_t |r . p_t|` is the support function
+//! - [`exact()`]: the optimum over the whole sphere. `max_t |r . p_t|` is the support function
 //!   of `K = conv{+-p_t}`; its minimum over unit `r` is `K`'s inradius, attained at the
 //!   normal of the facet of `K` nearest the origin. An exact-predicate incremental hull of a
 //!   small subset of `{+-p_t}` is grown until its nearest facet has no frame beyond it
@@ -205,7 +205,7 @@ pub struct Report {
     pub exact: Exact,
 }
 
-/// Scores the root axes, runs [`auto`] and [`exact`] on one clip, sharing the work.
+/// Scores the root axes, runs [`auto`] and [`exact()`] on one clip, sharing the work.
 ///
 /// # Errors
 /// As [`auto`].

@@ -83,8 +83,9 @@ impl<T: Real> Block<T> {
 
 /// Yaw and canonical quaternion of the `qrows.len() / 4` frames of one block, one frame per
 /// lane of a branch-free loop (so it vectorises across frames). Same arithmetic as
-/// [`load`], [`yaw_cs`] (glam's `mul_vec3`), [`half_angle`] and `g_y * q`. Returns `false`
-/// if some quaternion has zero norm or is not finite (the results are then garbage).
+/// [`load`], [`yaw_cs`] (glam's `mul_vec3`), [`half_angle`](super::scalar::half_angle)
+/// and `g_y * q`. Returns `false` if some quaternion has zero norm or is not finite (the
+/// results are then garbage).
 #[inline(always)]
 pub(super) fn yaw_block<T: Real, const Z: bool, const SF: bool>(
     qrows: &[T],
