@@ -9,6 +9,7 @@ import os
 import signal
 import subprocess
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -171,3 +172,81 @@ def test_dask_stays_optional():
     assert res.returncode == 0, res.stderr
     lines = res.stdout.splitlines()
     assert len(lines) == 2 and all('pip install "dirinv[dask]"' in x for x in lines)
+
+
+def test_a_dask_task_syncs_its_outputs_and_folder_before_returning(tmp_path, monkeypatch):
+    """Outside a worker, ``run_one_on_dask`` is run_one plus the fsyncs; a file that cannot
+    be synced makes the Outcome an error naming it; with sync off nothing is synced."""
+    synced = []
+    monkeypatch.setattr(_jobs, "fsync_path", lambda p: synced.append(os.path.abspath(p)))
+    out = tmp_path / "out"
+    o = _jobs.run_one_on_dask(_job(out), 0, SAMPLES[0])
+    assert o.error is None and len(o.outputs) == 1
+    assert synced == [os.path.abspath(o.outputs[0]), str(out)]
+    synced.clear()
+    assert _jobs.run_one_on_dask(replace(_job(out), sync=False), 0, SAMPLES[0]).error is None
+    assert synced == []
+
+    def broken(path):
+        raise OSError(5, "Input/output error")
+
+    monkeypatch.setattr(_jobs, "fsync_path", broken)
+    o = _jobs.run_one_on_dask(_job(out), 0, SAMPLES[1])
+    assert o.error == f"{o.outputs[0]}: input/output error"
+
+
+_STARTS: list = []  # one entry per file whose compute began (in-process cluster below)
+
+
+def _counting_features(path, out_dir):
+    _STARTS.append(path)
+    return _tasks.features_file(path, out_dir=out_dir)
+
+
+def test_a_dask_worker_computes_its_next_file_while_a_task_syncs(tmp_path, monkeypatch):
+    """The task leaves the worker's thread pool before its fsyncs: with one worker thread,
+    the next file's compute starts while an fsync is still waiting. (Had the task synced
+    inside the pool, each wait below would time out.)"""
+    distributed = pytest.importorskip("distributed", reason='needs pip install "dirinv[dask]"')
+    import threading
+    import time
+
+    paths = _corpus(tmp_path / "in", copies=1)
+    overlapped = []
+    lock = threading.Lock()
+
+    def waiting_fsync(path):
+        if os.path.isdir(path):
+            return
+        with lock:
+            started = len(_STARTS)
+        if started >= len(paths):
+            return  # the last file: no next compute to wait for
+        deadline = time.monotonic() + 5
+        while len(_STARTS) <= started and time.monotonic() < deadline:
+            time.sleep(0.005)
+        overlapped.append(len(_STARTS) > started)
+
+    monkeypatch.setattr(_jobs, "fsync_path", waiting_fsync)
+    _STARTS.clear()
+    out = tmp_path / "out"
+    job = _jobs.Job(
+        functools.partial(_counting_features, out_dir=out),
+        functools.partial(_tasks.features_targets, out_dir=out),
+    )
+    with distributed.LocalCluster(
+        n_workers=1,
+        threads_per_worker=1,
+        processes=False,
+        dashboard_address=None,
+        silence_logs=40,
+    ) as c:
+        res = _jobs.run_job(job, paths, scheduler=c.scheduler_address)
+    assert all(r.error is None for r in res), [r.error for r in res if r.error]
+    assert overlapped and all(overlapped), overlapped
+    assert _tree(out) == _tree(_run_local(tmp_path / "local", paths))
+
+
+def _run_local(out: Path, paths: list) -> Path:
+    _jobs.run_job(_job(out), paths, workers=1)
+    return out

@@ -76,10 +76,11 @@ class Job:
 
     compress : zlib-deflate ``.npz`` entries (else stored: as fast as copying).
     sync : make each output durable (fsync) before it is reported: in the worker, before
-        the output is put in place, with one worker or on Dask; with several local workers,
-        in the calling process after the worker put it in place (so no worker waits for the
-        disk; a power cut can then leave a name without its data, which ``skip_existing``
-        sees and redoes).
+        the output is put in place, with one worker; with several local workers, in the
+        calling process after the worker put it in place (so no worker waits for the disk;
+        a power cut can then leave a name without its data, which ``skip_existing`` sees
+        and redoes); on Dask, by the task after it put the output in place, outside the
+        worker's thread pool (:func:`run_one_on_dask`).
     threads : dirinv threads per worker (set in each worker before its first file).
     clean : folders whose leftover temporaries (``.*.dirinv-tmp``) are removed on start.
     """
@@ -231,6 +232,52 @@ def _init_worker(threads: int) -> None:
     _use_threads(threads)
 
 
+def synced(o: Outcome, folders: bool = False) -> Outcome:
+    """``o`` once its outputs are fsynced (and, with ``folders``, their folders: the names
+    too); ``o`` as failed, naming the file, if one cannot be synced."""
+    for path in o.outputs:
+        try:
+            fsync_path(path)
+        except OSError as e:
+            return dataclasses.replace(o, error=failure_message(path, e))
+    if folders:
+        for folder in sorted({os.path.dirname(os.path.abspath(p)) for p in o.outputs}):
+            try:
+                fsync_path(folder)
+            except OSError:
+                pass  # a folder some filesystems cannot fsync; its files are synced
+    return o
+
+
+def _leave_thread_pool() -> None:
+    """``distributed.secede()`` when running as a Dask task: the worker starts its next task
+    on a new thread while this one waits (for the disk); elsewhere nothing."""
+    try:
+        import distributed
+    except ImportError:
+        return
+    secede: Any = distributed.secede  # untyped library
+    try:
+        secede()
+    except ValueError:  # "No worker found": not inside a Dask task
+        pass
+
+
+def run_one_on_dask(job: Job, index: int, path: Path) -> Outcome:
+    """:func:`run_one` as a Dask task: compute and write, then (with ``job.sync``) leave the
+    worker's thread pool and fsync the outputs and their folder, so the worker computes
+    its next file while this one waits for the disk (a network filesystem's fsync is
+    mostly waiting). The Outcome still comes back only once its files are durable.
+    Measured on a 2-vCPU VM, where fsync is mostly CPU time in the guest's writeback, the
+    2-worker LocalCluster job did not get faster (5.5-6.0 s synced against 5.1-5.9 s with
+    the fsync inside the task, 4.6 s unsynced): there the next file needs that CPU."""
+    o = run_one(dataclasses.replace(job, sync=False), index, path)
+    if not job.sync or o.error is not None or not o.outputs:
+        return o
+    _leave_thread_pool()
+    return synced(o, folders=True)
+
+
 class _Syncer:
     """Makes the workers' outputs durable in this process, off their critical path: each
     Outcome with outputs is reported once its files are fsynced (by one thread here, while
@@ -250,13 +297,9 @@ class _Syncer:
             self.emit(o)
 
     def _sync(self, o: Outcome) -> None:
-        for path in o.outputs:
-            try:
-                fsync_path(path)
-            except OSError as e:
-                self.emit(dataclasses.replace(o, error=failure_message(path, e)))
-                return
-            self.folders.add(os.path.dirname(os.path.abspath(path)))
+        o = synced(o)
+        if o.error is None:
+            self.folders.update(os.path.dirname(os.path.abspath(p)) for p in o.outputs)
         self.emit(o)
 
     def close(self) -> None:
@@ -314,7 +357,7 @@ def _on_dask(job: Job, todo: Todo, scheduler: str, emit: Emit) -> None:
     client_cls: Any = distributed.Client  # untyped library
     as_completed: Any = distributed.as_completed
     with client_cls(scheduler, set_as_default=False) as client:
-        futures = [client.submit(run_one, job, i, p, pure=False) for i, p in todo]
+        futures = [client.submit(run_one_on_dask, job, i, p, pure=False) for i, p in todo]
         where = {f.key: (i, p) for f, (i, p) in zip(futures, todo)}
         for fut in as_completed(futures, loop=client.loop):
             i, p = where[fut.key]
