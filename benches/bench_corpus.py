@@ -8,10 +8,9 @@ folder. Rows, all on the same corpus and in the same process:
   written, in one fresh worker process started the way the job starts its workers
   (``spawn``, the same initializer): the reference of every ratio, measured under the
   workers' own conditions;
-- ``compute-only, 1 core (this process)``: the same loop in this process, for comparison.
-  Its speed depends on what the process did before: in the full harness, after the torch
-  section, it ran about 13% faster than in a fresh process (4.7 s against 5.4 s, the
-  2-worker job unchanged), which moved the ratio from 1.7x to 1.5x;
+- ``compute-only, 1 core (this process)``: the same loop in this process, for comparison
+  (4-5% faster than in the worker process in every run so far: 4.71 against 4.90 s in the
+  full harness, 5.57 against 5.78 s standalone);
 - ``job, 1 worker`` (in this process, its default dirinv threads, writes overlapped by a
   writer thread) / ``job, 2 workers``: :func:`dirinv._jobs.run_job` end to end (read,
   compute, write ``.npz``), stored entries (``--compress none``, the CLI default), and
