@@ -9,6 +9,7 @@ import os
 import signal
 import subprocess
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -208,18 +209,13 @@ def test_a_dask_worker_computes_its_next_file_while_a_task_syncs(tmp_path, monke
     the next file's compute starts while an fsync is still waiting. (Had the task synced
     inside the pool, each wait below would time out.)"""
     distributed = pytest.importorskip("distributed", reason='needs pip install "dirinv[dask]"')
-    import threading
-    import time
-
     paths = _corpus(tmp_path / "in", copies=1)
     overlapped = []
-    lock = threading.Lock()
 
     def waiting_fsync(path):
         if os.path.isdir(path):
             return
-        with lock:
-            started = len(_STARTS)
+        started = len(_STARTS)
         if started >= len(paths):
             return  # the last file: no next compute to wait for
         deadline = time.monotonic() + 5

@@ -27,7 +27,20 @@ import sys
 import threading
 import time
 from pathlib import Path
-from typing import IO, Any, Callable, Dict, List, Mapping, Optional, Sequence, Set, Tuple, Union
+from typing import (
+    IO,
+    Any,
+    Callable,
+    Dict,
+    Iterable,
+    List,
+    Mapping,
+    Optional,
+    Sequence,
+    Set,
+    Tuple,
+    Union,
+)
 
 import numpy as np
 
@@ -241,12 +254,17 @@ def synced(o: Outcome, folders: bool = False) -> Outcome:
         except OSError as e:
             return dataclasses.replace(o, error=failure_message(path, e))
     if folders:
-        for folder in sorted({os.path.dirname(os.path.abspath(p)) for p in o.outputs}):
-            try:
-                fsync_path(folder)
-            except OSError:
-                pass  # a folder some filesystems cannot fsync; its files are synced
+        _fsync_folders(os.path.dirname(os.path.abspath(p)) for p in o.outputs)
     return o
+
+
+def _fsync_folders(folders: Iterable[str]) -> None:
+    """fsync each folder once (the names of the files in it)."""
+    for folder in sorted(set(folders)):
+        try:
+            fsync_path(folder)
+        except OSError:
+            pass  # a folder some filesystems cannot fsync; its files are synced
 
 
 def _leave_thread_pool() -> None:
@@ -304,11 +322,7 @@ class _Syncer:
 
     def close(self) -> None:
         self.pool.shutdown(wait=True)
-        for folder in sorted(self.folders):
-            try:
-                fsync_path(folder)
-            except OSError:
-                pass  # a folder some filesystems cannot fsync; its files are synced
+        _fsync_folders(self.folders)
 
 
 def _in_processes(job: Job, todo: Todo, workers: int, emit: Emit) -> None:
