@@ -45,7 +45,7 @@ What it measures, in this order, all in the same process:
 
 ``--quick`` (CI smoke test) finishes in well under a minute. ``--json PATH`` writes every
 number. Threads: dirinv uses all cores (``dirinv.get_num_threads()``), torch its default,
-NumPy and scipy one.
+NumPy and scipy one. Every time goes through benches/timing.py.
 """
 
 from __future__ import annotations
@@ -73,32 +73,10 @@ if str(Path(__file__).resolve().parent) not in sys.path:  # imported from elsewh
     sys.path.insert(0, str(Path(__file__).resolve().parent))
 from peers import _torch, numpy_closed_form, scipy_rotation, torch_isaacgym  # noqa: E402
 from targets import check_targets  # noqa: E402
+from timing import best_time  # noqa: E402
 
 JOINTS = 24
 HERE = Path(__file__).resolve().parent
-
-
-# ----------------------------------------------------------------------------- timing
-
-
-def best_time(
-    fn: Callable[[], Any], min_time: float, min_reps: int = 3, max_reps: int = 200, warmup: int = 1
-) -> float:
-    """Best wall time of `fn` over at least `min_reps` runs and `min_time` seconds, after
-    `warmup` untimed runs."""
-    for _ in range(warmup):
-        fn()
-    best = float("inf")
-    spent = 0.0
-    reps = 0
-    while reps < min_reps or (spent < min_time and reps < max_reps):
-        t0 = time.perf_counter()
-        fn()
-        dt = time.perf_counter() - t0
-        best = min(best, dt)
-        spent += dt
-        reps += 1
-    return best
 
 
 def machine() -> Dict[str, Any]:
@@ -268,12 +246,7 @@ def _per_call(frames: int, min_time: float, calls: int = 200) -> Dict[str, float
     }
     res = {}
     for name, fn in cases.items():
-
-        def many(fn=fn):
-            for _ in range(calls):
-                fn()
-
-        res[f"T={frames} {name} us"] = best_time(many, min_time) / calls * 1e6
+        res[f"T={frames} {name} us"] = best_time(fn, min_time, warmup=calls, calls=calls) * 1e6
     return res
 
 

@@ -22,10 +22,11 @@ from __future__ import annotations
 
 import argparse
 import os
-import time
 import warnings
 from pathlib import Path
 from typing import Callable, Dict, List
+
+from timing import best_time
 
 # The real motion capture, as in tests/helpers.py: $DIRINV_SHARED/data, else ../shared/data.
 SHARED = Path(os.environ.get("DIRINV_SHARED") or Path(__file__).parents[1] / ".." / "shared")
@@ -33,12 +34,8 @@ DATA = SHARED / "data" / "bvh"
 
 
 def _best(fn: Callable[[], object], repeats: int) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
+    """Best of `repeats` runs (the callers warm up first)."""
+    return best_time(fn, min_reps=repeats, max_reps=repeats, warmup=0)
 
 
 def run(quick: bool) -> List[Dict]:

@@ -17,14 +17,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import statistics
 import sys
-import time
 from functools import partial
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional
 
 import numpy as np
+from timing import best_time
 
 import dirinv
 from dirinv import humanml3d
@@ -46,23 +45,8 @@ def clip() -> np.ndarray:
 
 
 def _time(fn: Callable[[], Any], repeats: int, min_time: float) -> float:
-    """Median seconds per call over ``repeats`` batches of calls lasting ``min_time`` each."""
-    fn()
-    n = 1
-    while True:
-        t = time.perf_counter()
-        for _ in range(n):
-            fn()
-        if time.perf_counter() - t > min_time / 4 or n > 1 << 16:
-            break
-        n *= 2
-    samples = []
-    for _ in range(repeats):
-        t = time.perf_counter()
-        for _ in range(n):
-            fn()
-        samples.append((time.perf_counter() - t) / n)
-    return statistics.median(samples)
+    """Median seconds per call over ``repeats`` batches of calls lasting ``min_time / 4``."""
+    return best_time(fn, min_reps=repeats, max_reps=repeats, batch=min_time / 4, median=True)
 
 
 def humanml3d_process_file(repo: Path) -> Callable[[np.ndarray], np.ndarray]:

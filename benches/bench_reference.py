@@ -8,22 +8,18 @@ two operations, in one run. ``python benches/bench_reference.py [--frames N] [--
 from __future__ import annotations
 
 import argparse
-import time
 from typing import Callable, Dict, List
 
 import numpy as np
+from timing import best_time
 
 import dirinv
 from dirinv import reference
 
 
 def _best(fn: Callable[[], object], repeats: int) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t)
-    return best
+    """Best of `repeats` runs (the caller has run `fn` once)."""
+    return best_time(fn, min_reps=repeats, max_reps=repeats, warmup=0)
 
 
 def run(frames: int = 131_072, joints: int = 24, repeats: int = 5) -> List[Dict]:

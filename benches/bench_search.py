@@ -21,10 +21,10 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import time
-from typing import Callable, Dict, List
+from typing import Any, Callable, Dict, List, Tuple
 
 import numpy as np
+from timing import timed
 
 import dirinv
 from dirinv import reference as ref
@@ -59,13 +59,9 @@ def make_clip(kind: str, frames: int, seed: int = 0) -> np.ndarray:
     return dirinv.multiply(world, dirinv.multiply(q, noise))
 
 
-def _best(fn: Callable[[], object], repeat: int) -> tuple:
-    best, out = math.inf, None
-    for _ in range(repeat):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
+def _best(fn: Callable[[], object], repeat: int) -> Tuple[float, Any]:
+    """Best of `repeat` runs (no warm-up) and the last result."""
+    return timed(fn, min_reps=repeat, max_reps=repeat, warmup=0)
 
 
 def run(quick: bool = False) -> List[Dict[str, object]]:

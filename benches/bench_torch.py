@@ -33,12 +33,12 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import time
 from pathlib import Path
 from typing import Any, Callable, Dict, List
 
 import numpy as np
 import torch
+from timing import best_time
 
 import dirinv
 import dirinv.torch as dt
@@ -120,15 +120,8 @@ def core_observe(q: torch.Tensor, v: torch.Tensor):
 
 
 def best(fn: Callable[[], Any], min_time: float, sync: Callable[[], None]) -> float:
-    fn()
-    sync()
-    times: List[float] = []
-    while len(times) < 3 or (sum(times) < min_time and len(times) < 50):
-        t0 = time.perf_counter()
-        fn()
-        sync()
-        times.append(time.perf_counter() - t0)
-    return min(times)
+    """Best of >= 3 runs lasting >= `min_time` (at most 50), `sync` inside the timing."""
+    return best_time(fn, min_time, max_reps=50, sync=sync)
 
 
 def inputs(frames: int, dtype: torch.dtype, device: str):
