@@ -1,16 +1,18 @@
 """dirinv's benchmark harness: one command, one process, one run.
 
-    python benches/bench.py [--quick] [--json out.json]
+    python benches/bench.py [--quick] [--json out.json] [--only SECTION,...] [--break SECTION,...]
 
-What it measures, in this order, all in the same process:
+What it measures, in this order, all in the same process (the section names of ``--only``
+and ``--break`` in brackets):
 
-1. This machine's memcpy bandwidth: ``np.copyto`` of a large float64 array (one thread),
-   counted as bytes read + bytes written, the same way as every GB/s figure below.
-2. (a) The preprocessing step of most pipelines: root quaternions (T, 4) -> yaw-free root
-   quaternions, and 24 root-relative joint vectors per frame (T, 24, 3) -> direction-invariant
-   vectors, float32 and float64, T = 1e3, 1e4, 1e5, 1e6 (``--quick``: up to 1e5). Z-up,
-   (x, y, z, w) quaternions, facing direction +X: the IsaacGym / MimicKit convention, so the
-   PyTorch peer is their code as written. Implementations:
+1. [memcpy] This machine's memcpy bandwidth: ``np.copyto`` of a large float64 array (one
+   thread), counted as bytes read + bytes written, the same way as every GB/s figure below.
+2. [workload_a, kernel] (a) The preprocessing step of most pipelines: root quaternions
+   (T, 4) -> yaw-free root quaternions, and 24 root-relative joint vectors per frame
+   (T, 24, 3) -> direction-invariant vectors, float32 and float64, T = 1e3, 1e4, 1e5, 1e6
+   (``--quick``: up to 1e5). Z-up, (x, y, z, w) quaternions, facing direction +X: the
+   IsaacGym / MimicKit convention, so the PyTorch peer is their code as written.
+   Implementations:
 
    - ``dirinv out=``: ``dirinv.canonicalize_with_vectors(q, v, up="z", out=(oq, ov))`` into
      preallocated arrays; ``dirinv fresh``: the same call allocating its outputs;
@@ -30,22 +32,33 @@ What it measures, in this order, all in the same process:
 
    Each time is the best of several runs. GB/s = (bytes of inputs + bytes of outputs) / time;
    "x out=" / "x fresh" = how many times faster dirinv (out= / fresh) is than that row.
-   All implementations are checked against each other first (max abs difference).
-3. Per-call overhead: T = 1 and T = 1e3 through the public API and through the raw binding
-   (``canonicalize_with_vectors``), and ``to_invariant`` / ``canonicalize`` (out= and fresh).
-4. Peak memory of one ``canonicalize_with_vectors`` call on a 1e7-frame float32 batch
+   All implementations are checked against dirinv first [agreement] (max abs difference, at
+   most 1e-6).
+3. [overhead] Per-call overhead: T = 1 and T = 1e3 through the public API and through the
+   raw binding (``canonicalize_with_vectors``), and ``to_invariant`` / ``canonicalize``
+   (out= and fresh).
+4. [memory] Peak memory of one ``canonicalize_with_vectors`` call on a 1e7-frame float32 batch
    (``--quick``: 1e6), from the kernel's peak-RSS counter (reset through /proc/self/clear_refs)
    and tracemalloc: it should be the outputs plus a little.
-5. The motion-direction search (benches/bench_search.py), BVH parsing
-   (benches/bench_bvh.py), dirinv.torch (benches/bench_torch.py, when torch is importable),
-   the HumanML3D features (benches/bench_humanml3d.py) and the corpus job
-   (benches/bench_corpus.py: files/s, frames/s, MB/s of ``dirinv features`` with 1 and 2
-   workers and a Dask LocalCluster, against compute-only on one core) benches, each
-   ``run(quick) -> list[dict]``, when present.
+5. [targets] The speed targets (benches/targets.py), met or MISSED.
+6. The motion-direction search [search] (benches/bench_search.py), BVH parsing [bvh]
+   (benches/bench_bvh.py), dirinv.torch [torch] (benches/bench_torch.py, when torch is
+   importable), the HumanML3D features [humanml3d] (benches/bench_humanml3d.py) and the
+   corpus job [corpus] (benches/bench_corpus.py: files/s, frames/s, MB/s of ``dirinv
+   features`` with 1 and 2 workers and a Dask LocalCluster, against compute-only on one
+   core) benches, each ``run(quick) -> list[dict]``, when present.
+
+The run fails (exit status 1, a summary of the failures at the end of stderr) when a section
+raises (its traceback goes to stderr, the other sections still run) or holds a row whose
+``agree`` is false (a value off its peer or reference beyond the section's tolerance). A
+MISSED speed target does not fail it (the machines are shared and noisy), nor does a section
+whose optional dependency or data is absent (``skipped`` and the reason). The runner is
+``benches/harness.py``. ``--break SECTION`` makes a section raise, to see a run fail.
 
 ``--quick`` (CI smoke test) finishes in well under a minute. ``--json PATH`` writes every
-number. Threads: dirinv uses all cores (``dirinv.get_num_threads()``), torch its default,
-NumPy and scipy one. Every time goes through benches/timing.py.
+number, by section, and the failures. Threads: dirinv uses all cores
+(``dirinv.get_num_threads()``), torch its default, NumPy and scipy one. Every time goes
+through benches/timing.py.
 """
 
 from __future__ import annotations
@@ -71,6 +84,7 @@ from dirinv import _core
 
 if str(Path(__file__).resolve().parent) not in sys.path:  # imported from elsewhere
     sys.path.insert(0, str(Path(__file__).resolve().parent))
+from harness import Report, Section, Skipped, require, run_sections  # noqa: E402
 from peers import _torch, numpy_closed_form, scipy_rotation, torch_isaacgym  # noqa: E402
 from targets import check_targets  # noqa: E402
 from timing import best_time  # noqa: E402
@@ -152,8 +166,13 @@ def inputs(frames: int, dtype, seed: int = 0):
     return q.astype(dtype), v.astype(dtype)
 
 
-def check_agreement(notes: List[str]) -> Dict[str, float]:
-    """Max abs difference of every implementation against dirinv (f64, 1000 frames)."""
+#: The largest difference of a peer from dirinv (f64, values of order 1) that still agrees.
+AGREE_TOL = 1e-6
+
+
+def check_agreement() -> List[dict]:
+    """Max abs difference of every implementation against dirinv (f64, 1000 frames), one row
+    per implementation, ``agree`` when it is within :data:`AGREE_TOL`."""
     q, v = inputs(1000, np.float64, seed=1)
     g_ref, v_ref = dirinv.canonicalize_with_vectors(q, v, up="z")
     res = {}
@@ -167,10 +186,7 @@ def check_agreement(notes: List[str]) -> Dict[str, float]:
         g, vv = fn(q, v)
         sign = np.sign(np.sum(g * g_ref, axis=1, keepdims=True))  # q ~ -q
         res[name] = float(max(np.abs(g * sign - g_ref).max(), np.abs(vv - v_ref).max()))
-    bad = {k: d for k, d in res.items() if d > 1e-6}
-    if bad:
-        notes.append(f"WARNING: implementations disagree with dirinv: {bad}")
-    return res
+    return [{"impl": k, "max_abs_diff": d, "agree": d <= AGREE_TOL} for k, d in res.items()]
 
 
 def _case_a(dtype, frames: int, min_time: float, gbs_memcpy: float) -> List[dict]:
@@ -361,19 +377,23 @@ def peak_memory(frames: int) -> Dict[str, Any]:
 # ----------------------------------------------------------------------------- other benches
 
 
-def other_bench(module: str, quick: bool, notes: List[str]) -> Optional[List[dict]]:
-    if not (HERE / f"{module}.py").exists():
-        notes.append(f"benches/{module}.py is not present on this branch: skipped.")
-        return None
-    sys.path.insert(0, str(HERE))
-    try:
-        mod = importlib.import_module(module)
-        return list(mod.run(quick))
-    except Exception as e:  # noqa: BLE001 - report, keep the rest of the run
-        notes.append(f"benches/{module}.py failed: {type(e).__name__}: {e}")
-        return None
-    finally:
-        sys.path.remove(str(HERE))
+def module_section(
+    name: str, module: str, title: str, quick: bool, requires: Optional[str] = None
+) -> Section:
+    """The section of a ``benches/<module>.py`` exposing ``run(quick) -> list[dict]``: skipped
+    when the file is absent or `requires` (an optional dependency) is not importable."""
+
+    def run(_: Dict[str, Any]) -> List[dict]:
+        if not (HERE / f"{module}.py").exists():
+            raise Skipped(f"benches/{module}.py is not present on this branch")
+        if requires is not None:
+            require(requires)
+        rows = list(importlib.import_module(module).run(quick))
+        print(f"\n{title} (benches/{module}.py)")
+        print_rows(rows)
+        return rows
+
+    return Section(name, run)
 
 
 # ----------------------------------------------------------------------------- printing
@@ -408,37 +428,37 @@ def print_rows(rows: List[dict]) -> None:
         print("  " + "  ".join(c.ljust(w) for c, w in zip(t, widths)))
 
 
-def main(argv: Optional[List[str]] = None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--quick", action="store_true", help="CI smoke test (< 60 s)")
-    ap.add_argument("--json", type=Path, help="write every number to this JSON file")
-    args = ap.parse_args(argv)
-    quick = args.quick
-    start = time.perf_counter()
-    notes: List[str] = []
+# ----------------------------------------------------------------------------- sections
 
-    info = machine()
-    print(f"dirinv {info['dirinv']} benchmarks, {info['date']}")
-    print(
-        f"machine: {info['cpu']}, {info['cores']} cores; dirinv threads {info['dirinv_threads']}; "
-        f"numpy {info['numpy']}, scipy {info['scipy']}, torch {info['torch']}"
-    )
 
-    gbs = memcpy_gbs((512 if quick else 1024) << 20, 0.2 if quick else 1.0)
+def _row(rows: List[dict], impl: str, frames: int, dtype: str) -> dict:
+    return next(r for r in rows if (r["impl"], r["frames"], r["dtype"]) == (impl, frames, dtype))
+
+
+def section_memcpy(quick: bool) -> Dict[str, Any]:
+    mib = 512 if quick else 1024
+    gbs = memcpy_gbs(mib << 20, 0.2 if quick else 1.0)
     threads = max(2, dirinv.get_num_threads())
-    gbs2 = memcpy_gbs((512 if quick else 1024) << 20, 0.2 if quick else 1.0, threads=threads)
+    gbs2 = memcpy_gbs(mib << 20, 0.2 if quick else 1.0, threads=threads)
     print(
-        f"memcpy (np.copyto of {512 if quick else 1024} MiB, read + write): {gbs:.1f} GB/s with "
+        f"memcpy (np.copyto of {mib} MiB, read + write): {gbs:.1f} GB/s with "
         f"1 thread (the reference of every %memcpy below), {gbs2:.1f} GB/s with {threads} "
         "threads (the kernel targets measure it again, in the same rounds as the kernel)\n"
     )
+    return {"bytes": mib << 20, "gb_per_s": gbs, "threads": threads, "threads_gb_per_s": gbs2}
 
-    agree = check_agreement(notes)
+
+def section_agreement() -> List[dict]:
+    rows = check_agreement()
     print(
         "agreement with dirinv (max abs diff, f64, 1000 frames, q ~ -q): "
-        + ", ".join(f"{k} {d:.1e}" for k, d in agree.items())
+        + ", ".join(f"{r['impl']} {r['max_abs_diff']:.1e}" for r in rows)
+        + f" (tolerance {AGREE_TOL:.0e})"
     )
+    return rows
 
+
+def section_a(quick: bool, gbs: float, notes: List[str]) -> Dict[str, Any]:
     sizes = [1_000, 10_000, 100_000] if quick else [1_000, 10_000, 100_000, 1_000_000]
     rows = workload_a(sizes, 0.05 if quick else 0.5, gbs, notes)
     print(
@@ -458,26 +478,20 @@ def main(argv: Optional[List[str]] = None) -> int:
     ratio = {}
     for impl in ("dirinv out=", "dirinv fresh"):
         for frames in sizes:
-            f64 = next(
-                r for r in rows if (r["impl"], r["frames"], r["dtype"]) == (impl, frames, "float64")
-            )
-            f32 = next(
-                r for r in rows if (r["impl"], r["frames"], r["dtype"]) == (impl, frames, "float32")
-            )
+            f64, f32 = (_row(rows, impl, frames, dt) for dt in ("float64", "float32"))
             ratio[f"{impl} T={frames}"] = f32["frames_per_s"] / f64["frames_per_s"]
     print(
         "\nfloat32 / float64 frames per second: "
         + ", ".join(f"{k} {x:.2f}" for k, x in ratio.items())
     )
-    big = max(sizes)
-    kern = kernel_targets(big, 0.05 if quick else 0.5, threads, (512 if quick else 1024) << 20)
+    return {"rows": rows, "f32_over_f64_frames_per_s": ratio}
+
+
+def section_kernel(quick: bool, mem: Dict[str, Any], rows: List[dict]) -> Dict[str, Any]:
+    big = max(r["frames"] for r in rows)
+    kern = kernel_targets(big, 0.05 if quick else 0.5, mem["threads"], mem["bytes"])
     for dt in ("float64", "float32"):
-        o = next(
-            r for r in rows if (r["impl"], r["frames"], r["dtype"]) == ("dirinv out=", big, dt)
-        )
-        f = next(
-            r for r in rows if (r["impl"], r["frames"], r["dtype"]) == ("dirinv fresh", big, dt)
-        )
+        o, f = _row(rows, "dirinv out=", big, dt), _row(rows, "dirinv fresh", big, dt)
         out_mb = o["gb_per_s"] * o["seconds"] / 2 * 1e3
         print(
             f"page faults of fresh outputs, {dt} T={big}: fresh - out= = "
@@ -488,13 +502,19 @@ def main(argv: Optional[List[str]] = None) -> int:
             f"floor (allocate + first touch, 1 thread) {kern[dt]['fresh_floor_s'] * 1e3:.1f} ms; "
             f"to_invariant out= {kern[dt]['to_invariant_out_gb_per_s']:.1f} GB/s"
         )
+    return kern
 
+
+def section_overhead(quick: bool) -> Dict[str, float]:
     ov = overhead(0.05 if quick else 0.3)
     print("\nper-call cost (f64, 24 vectors per frame, us):")
     for frames in (1, 1000):
         at = {k[len(f"T={frames} ") : -3]: x for k, x in ov.items() if k.startswith(f"T={frames} ")}
         print(f"  T={frames}: " + ", ".join(f"{k} {x:.2f}" for k, x in at.items()))
+    return ov
 
+
+def section_memory(quick: bool) -> Dict[str, Any]:
     mem = peak_memory(1_000_000 if quick else 10_000_000)
     print(
         f"\npeak memory, canonicalize_with_vectors of {mem['frames']:.0e} frames float32 "
@@ -503,58 +523,127 @@ def main(argv: Optional[List[str]] = None) -> int:
         f"({mem['extra_over_outputs_mb']:+.1f} MB over the outputs), tracemalloc peak "
         f"{mem['tracemalloc_peak_gb']:.3f} GB, {mem['seconds'] * 1e3:.0f} ms [{mem['method']}]"
     )
+    return mem
 
-    targets = check_targets(rows, gbs, ratio, ov, mem, kern, threads)
-    print(f"\ntargets at the largest batch (T = {big}):")
+
+def section_targets(r: Dict[str, Any]) -> List[dict]:
+    """The speed targets, met or MISSED: reported, never a failure (shared, noisy machines)."""
+    a = r["workload_a"]
+    targets = check_targets(
+        a["rows"],
+        r["memcpy"]["gb_per_s"],
+        a["f32_over_f64_frames_per_s"],
+        r["overhead"],
+        r["memory"],
+        r["kernel"],
+        r["memcpy"]["threads"],
+    )
+    print(f"\ntargets at the largest batch (T = {max(x['frames'] for x in a['rows'])}):")
     for t in targets:
         print(f"  [{'met' if t['met'] else 'MISSED'}] {t['target']}: {t['value']}")
+    return targets
 
-    search = other_bench("bench_search", quick, notes)
-    if search is not None:
-        print("\n(b, c) motion-direction search (benches/bench_search.py)")
-        print_rows(search)
-    bvh = other_bench("bench_bvh", quick, notes)
-    if bvh is not None:
-        print("\n(d) BVH parsing (benches/bench_bvh.py)")
-        print_rows(bvh)
-    torch_rows = other_bench("bench_torch", quick, notes) if _torch() is not None else None
-    if torch_rows is not None:
-        print("\n(e) dirinv.torch against IsaacGym's formulas (benches/bench_torch.py)")
-        print_rows(torch_rows)
-    hml3d = other_bench("bench_humanml3d", quick, notes)
-    if hml3d is not None:
-        print("\n(f) HumanML3D 263-dim features (benches/bench_humanml3d.py)")
-        print_rows(hml3d)
 
-    corpus = other_bench("bench_corpus", quick, notes)
-    if corpus is not None:
-        print("\n(g) corpus job, dirinv features end to end (benches/bench_corpus.py)")
-        print_rows(corpus)
+def sections(quick: bool, notes: List[str]) -> List[Section]:
+    """Every section of a run, in order; ``needs`` names the results a section reads."""
+    return [
+        Section("memcpy", lambda r: section_memcpy(quick)),
+        Section("agreement", lambda r: section_agreement()),
+        Section(
+            "workload_a",
+            lambda r: section_a(quick, r["memcpy"]["gb_per_s"], notes),
+            needs=("memcpy",),
+        ),
+        Section(
+            "kernel",
+            lambda r: section_kernel(quick, r["memcpy"], r["workload_a"]["rows"]),
+            needs=("memcpy", "workload_a"),
+        ),
+        Section("overhead", lambda r: section_overhead(quick)),
+        Section("memory", lambda r: section_memory(quick)),
+        Section(
+            "targets",
+            section_targets,
+            needs=("memcpy", "workload_a", "kernel", "overhead", "memory"),
+        ),
+        module_section("search", "bench_search", "(b, c) motion-direction search", quick),
+        module_section("bvh", "bench_bvh", "(d) BVH parsing", quick),
+        module_section(
+            "torch",
+            "bench_torch",
+            "(e) dirinv.torch against IsaacGym's formulas",
+            quick,
+            requires="torch",
+        ),
+        module_section("humanml3d", "bench_humanml3d", "(f) HumanML3D 263-dim features", quick),
+        module_section(
+            "corpus", "bench_corpus", "(g) corpus job, dirinv features end to end", quick
+        ),
+    ]
+
+
+NAMES = [s.name for s in sections(False, [])]
+
+
+def _names(text: str) -> List[str]:
+    """A comma-separated list of section names (an argparse type)."""
+    names = [n.strip() for n in text.split(",") if n.strip()]
+    unknown = [n for n in names if n not in NAMES]
+    if unknown:
+        raise argparse.ArgumentTypeError(
+            f"no section {', '.join(unknown)} (the sections: {', '.join(NAMES)})"
+        )
+    return names
+
+
+def main(argv: Optional[List[str]] = None) -> int:
+    """Runs the sections; 1 when one raised or disagreed (see benches/harness.py), else 0."""
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--quick", action="store_true", help="CI smoke test (< 60 s)")
+    ap.add_argument("--json", type=Path, help="write every number to this JSON file")
+    ap.add_argument(
+        "--only",
+        type=_names,
+        metavar="SECTION[,...]",
+        help=f"run only these sections ({', '.join(NAMES)})",
+    )
+    ap.add_argument(
+        "--break",
+        dest="broken",
+        type=_names,
+        default=[],
+        metavar="SECTION[,...]",
+        help="make these sections raise instead of running, to see the run fail",
+    )
+    args = ap.parse_args(argv)
+    quick = args.quick
+    start = time.perf_counter()
+    notes: List[str] = []
+
+    info = machine()
+    print(f"dirinv {info['dirinv']} benchmarks, {info['date']}")
+    print(
+        f"machine: {info['cpu']}, {info['cores']} cores; dirinv threads {info['dirinv_threads']}; "
+        f"numpy {info['numpy']}, scipy {info['scipy']}, torch {info['torch']}"
+    )
+    todo = [s for s in sections(quick, notes) if args.only is None or s.name in args.only]
+    report: Report = run_sections(todo, args.broken)
 
     elapsed = time.perf_counter() - start
+    print()
     for n in notes:
         print(f"note: {n}")
-    print(f"\ntotal {elapsed:.1f} s")
+    for s in report.skipped:
+        print(f"skipped {s}")
+    print(f"total {elapsed:.1f} s")
     if args.json:
         args.json.write_text(
             json.dumps(
                 {
                     "machine": info,
-                    "memcpy_gb_per_s": gbs,
-                    "memcpy_2_threads_gb_per_s": gbs2,
-                    "memcpy_threads": threads,
-                    "kernel": kern,
-                    "agreement": agree,
-                    "workload_a": rows,
-                    "f32_over_f64_frames_per_s": ratio,
-                    "overhead_us": ov,
-                    "peak_memory": mem,
-                    "targets": targets,
-                    "search": search,
-                    "bvh": bvh,
-                    "torch": torch_rows,
-                    "humanml3d": hml3d,
-                    "corpus": corpus,
+                    **report.results,
+                    "failures": report.failures,
+                    "skipped": report.skipped,
                     "notes": notes,
                     "seconds": elapsed,
                     "quick": quick,
@@ -563,7 +652,13 @@ def main(argv: Optional[List[str]] = None) -> int:
             )
         )
         print(f"wrote {args.json}")
-    return 0
+    if not report.failures:
+        return 0
+    sys.stdout.flush()
+    print(f"FAILED: {len(report.failures)} failure(s)", file=sys.stderr)
+    for f in report.failures:
+        print(f"  {f}", file=sys.stderr)
+    return 1
 
 
 if __name__ == "__main__":

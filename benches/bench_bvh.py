@@ -26,6 +26,7 @@ import warnings
 from pathlib import Path
 from typing import Callable, Dict, List
 
+from harness import Skipped
 from timing import best_time
 
 # The real motion capture, as in tests/helpers.py: $DIRINV_SHARED/data, else ../shared/data.
@@ -50,7 +51,7 @@ def run(quick: bool) -> List[Dict]:
 
     files = sorted(DATA.glob("*.bvh"))
     if not files:
-        raise SystemExit(f"no BVH files in {DATA}")
+        raise Skipped(f"no BVH files in {DATA}")
     if quick:
         files = [f for f in files if f.name == "mass_walk.bvh"] or files[:1]
     repeats = 3 if quick else 10

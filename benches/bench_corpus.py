@@ -25,7 +25,8 @@ cut): with several workers by the calling process, while the workers compute (ab
 the 2-worker job here; fsync in the workers cost it 10-25%). Stored ``.npz`` files are
 written by dirinv's own zip writer (the same bytes as zipfile's, CRC-32 in Rust).
 Target: 2 workers end to end >= 1.6x compute-only on one core. Every job's outputs are
-checked to be byte-identical to the 1-worker job's.
+compared with the 1-worker job's: ``same_bytes_as_1_worker`` (the files), ``agree`` (their
+members uncompressed, so zlib's too; False fails the harness run).
 
     python benches/bench_corpus.py [--quick] [--json out.json]
 """
@@ -42,8 +43,11 @@ import shutil
 import sys
 import tempfile
 import time
+import zipfile
 from pathlib import Path
 from typing import Any, Dict, List, Optional, Tuple
+
+from harness import Skipped
 
 SHARED = Path(os.environ.get("DIRINV_SHARED") or Path(__file__).parents[1] / ".." / "shared")
 DATA = SHARED / "data"
@@ -59,7 +63,7 @@ def _clips() -> List[Path]:
 def make_corpus(folder: Path, copies: int) -> List[Path]:
     clips = _clips()
     if not clips:
-        raise SystemExit(f"no clips in {DATA}")
+        raise Skipped(f"no clips in {DATA}")
     folder.mkdir(parents=True, exist_ok=True)
     out = []
     for k in range(copies):
@@ -82,6 +86,15 @@ def _compute_only(paths: List[Path], out: Path) -> Tuple[float, int]:
 
 def _digest(folder: Path) -> Dict[str, bytes]:
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
+
+
+def _members(folder: Path) -> Dict[str, Dict[str, bytes]]:
+    """Every ``.npz`` file's members, uncompressed: the arrays, whatever the compression."""
+    out = {}
+    for p in sorted(folder.iterdir()):
+        with zipfile.ZipFile(p) as z:
+            out[p.name] = {n: z.read(n) for n in z.namelist()}
+    return out
 
 
 def run(quick: bool) -> List[Dict[str, Any]]:
@@ -145,13 +158,16 @@ def run(quick: bool) -> List[Dict[str, Any]]:
             if bad:
                 raise RuntimeError(f"{config}: {bad[0]}")
             out_mb = sum(p.stat().st_size for p in out.iterdir()) / 1e6
-            same = None if out == tmp / "w1" else _digest(out) == _digest(tmp / "w1")
+            first = out == tmp / "w1"
+            same = None if first else _digest(out) == _digest(tmp / "w1")
+            agree = None if first else _members(out) == _members(tmp / "w1")
             row(
                 config,
                 dt,
                 sum(r.frames for r in res),
                 out_mb=round(out_mb, 1),
                 same_bytes_as_1_worker=same,
+                agree=agree,
             )
             if out != tmp / "w1":
                 shutil.rmtree(out)

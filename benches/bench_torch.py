@@ -45,6 +45,9 @@ import dirinv.torch as dt
 from dirinv.torch import _api
 
 JOINTS = 24
+#: The largest difference from their formulas that agrees (vectors of order 1; float32 rows
+#: differ by up to 9e-5 at 1e6 frames, float64 ones by 2e-13).
+AGREE_TOL = {torch.float32: 1e-3, torch.float64: 1e-9}
 SHARED = Path(__file__).resolve().parents[1] / ".." / "shared" / "data"
 
 
@@ -155,6 +158,7 @@ def speed_rows(quick: bool) -> List[Dict[str, Any]]:
                     for name, fn in impls.items():
                         s = best(lambda fn=fn, q=q, v=v: fn(q, v), min_time, sync)
                         base = s if base is None else base
+                        diff = _agree(fn(q, v), want)
                         rows.append(
                             {
                                 "impl": name,
@@ -164,7 +168,8 @@ def speed_rows(quick: bool) -> List[Dict[str, Any]]:
                                 "seconds": s,
                                 "frames_per_s": n / s,
                                 "ratio": base / s,
-                                "max_abs_diff": _agree(fn(q, v), want),
+                                "max_abs_diff": diff,
+                                "agree": diff <= AGREE_TOL[dtype],
                             }
                         )
                     del q, v, want

@@ -1,4 +1,5 @@
-"""benches/: the one timing loop of the benchmarks (benches/timing.py).
+"""benches/: the harness fails a run when a section raises or disagrees with its peer, and only
+then (a missed speed target or an absent optional dependency does not); the one timing loop.
 
 Skipped when the source tree's benches/ is absent (``DIRINV_REPO`` points at it for a run of
 the tests copied out of the tree).
@@ -7,7 +8,12 @@ the tests copied out of the tree).
 from __future__ import annotations
 
 import importlib
+import json
+import subprocess
+import sys
+import zipfile
 
+import numpy as np
 import pytest
 from helpers import REPO
 
@@ -22,6 +28,156 @@ def benches(monkeypatch):
     """Imports a module of benches/ by name, as bench.py does."""
     monkeypatch.syspath_prepend(str(BENCHES))
     return importlib.import_module
+
+
+# ----------------------------------------------------------------------------- the runner
+
+
+def _rows(*rows):
+    return lambda results: list(rows)
+
+
+def test_a_section_that_raises_fails_the_run_and_the_others_still_run(benches, capsys):
+    h = benches("harness")
+
+    def boom(results):
+        raise ValueError("boom")
+
+    report = h.run_sections([h.Section("first", boom), h.Section("second", _rows({"x": 1}))])
+    assert report.failures == ["first: raised ValueError: boom"]
+    assert report.results == {"second": [{"x": 1}]}
+    err = capsys.readouterr().err
+    assert "section first FAILED" in err and "Traceback" in err and "ValueError: boom" in err
+
+
+def test_a_row_that_disagrees_fails_the_run(benches):
+    h = benches("harness")
+    good = _rows({"name": "grid", "agree": True}, {"name": "first", "agree": None}, {"x": 1})
+    bad = _rows(
+        {"name": "grid", "agree": np.True_},
+        {"name": "exact", "dtype": "float32", "agree": False},
+        {"impl": "numpy", "frames": 10, "agree": np.False_},  # a NumPy bool too
+    )
+    report = h.run_sections([h.Section("search", good), h.Section("search2", bad)])
+    assert report.failures == [
+        "search2: disagrees: exact, float32",
+        "search2: disagrees: numpy, 10",
+    ]
+    assert set(report.results) == {"search", "search2"}
+
+
+def test_missed_targets_skips_and_their_dependents_do_not_fail(benches):
+    h = benches("harness")
+
+    def absent(results):
+        raise h.Skipped("torch is not importable")
+
+    report = h.run_sections(
+        [
+            h.Section("targets", _rows({"target": "fast", "met": False})),
+            h.Section("torch", absent),
+            h.Section("after", _rows(), needs=("torch",)),
+        ]
+    )
+    assert report.failures == []
+    assert report.skipped == [
+        "torch: torch is not importable",
+        "after: needs torch, which did not run",
+    ]
+    assert report.results == {"targets": [{"target": "fast", "met": False}]}
+
+
+def test_a_broken_section_raises_instead_of_running(benches):
+    h = benches("harness")
+    ran = []
+    report = h.run_sections([h.Section("s", lambda r: ran.append(1))], broken=["s"])
+    assert ran == []
+    assert report.failures == ["s: raised RuntimeError: broken on purpose (--break s)"]
+
+
+def test_require_skips_an_absent_module(benches):
+    h = benches("harness")
+    h.require("numpy")
+    with pytest.raises(h.Skipped, match="dirinv_no_such_module is not importable"):
+        h.require("dirinv_no_such_module")
+
+
+def test_module_sections_skip_an_absent_file_or_dependency(benches):
+    bench = benches("bench")
+    with pytest.raises(bench.Skipped, match="bench_no_such.py is not present"):
+        bench.module_section("x", "bench_no_such", "(x)", True).run({})
+    section = bench.module_section("x", "bench_search", "(x)", True, requires="no_such_dep")
+    with pytest.raises(bench.Skipped, match="no_such_dep is not importable"):
+        section.run({})
+
+
+def test_bvh_section_skips_without_the_data(benches, monkeypatch, tmp_path):
+    bench_bvh = benches("bench_bvh")
+    monkeypatch.setattr(bench_bvh, "DATA", tmp_path)
+    with pytest.raises(benches("harness").Skipped, match="no BVH files"):
+        bench_bvh.run(True)
+
+
+# ----------------------------------------------------------------------------- bench.py
+
+
+def test_break_exits_1_naming_the_section_and_runs_the_others():
+    cmd = [sys.executable, str(BENCHES / "bench.py"), "--quick", "--only", "agreement,overhead"]
+    res = subprocess.run([*cmd, "--break", "agreement"], capture_output=True, text=True)
+    assert res.returncode == 1, res.stderr
+    assert "section agreement FAILED" in res.stderr
+    assert res.stderr.rstrip().endswith(
+        "FAILED: 1 failure(s)\n  agreement: raised RuntimeError: broken on purpose "
+        "(--break agreement)"
+    )
+    assert "per-call cost" in res.stdout  # the next section ran
+
+
+def test_a_peer_that_disagrees_exits_1(benches, monkeypatch, tmp_path, capsys):
+    bench = benches("bench")
+    out = tmp_path / "q.json"
+    assert bench.main(["--quick", "--only", "agreement", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["failures"] == []
+
+    numpy_closed_form = bench.numpy_closed_form
+
+    def off(q, v):
+        g, vv = numpy_closed_form(q, v)
+        return g, vv + 1e-5
+
+    monkeypatch.setattr(bench, "numpy_closed_form", off)
+    capsys.readouterr()
+    assert bench.main(["--quick", "--only", "agreement", "--json", str(out)]) == 1
+    err = capsys.readouterr().err
+    assert "agreement: disagrees: numpy" in err
+    assert json.loads(out.read_text())["failures"] == ["agreement: disagrees: numpy"]
+
+
+def test_unknown_section_names_are_refused(benches, capsys):
+    with pytest.raises(SystemExit) as e:
+        benches("bench").main(["--only", "agreement,nope"])
+    assert e.value.code == 2
+    assert "no section nope" in capsys.readouterr().err
+
+
+def test_corpus_agreement_compares_arrays_whatever_the_compression(benches, tmp_path):
+    bench_corpus = benches("bench_corpus")
+    for name, compression, value in (
+        ("a", zipfile.ZIP_STORED, 1.0),
+        ("b", zipfile.ZIP_DEFLATED, 1.0),
+    ):
+        (tmp_path / name).mkdir()
+        np.savez(tmp_path / name / "clip.npz", x=np.full(100, value))
+        with zipfile.ZipFile(tmp_path / name / "clip.npz") as z:
+            data = {n: z.read(n) for n in z.namelist()}
+        with zipfile.ZipFile(tmp_path / name / "clip.npz", "w", compression) as z:
+            for n, b in data.items():
+                z.writestr(n, b)
+    a, b = (bench_corpus._members(tmp_path / n) for n in "ab")
+    assert a == b
+    assert bench_corpus._digest(tmp_path / "a") != bench_corpus._digest(tmp_path / "b")
+    np.savez(tmp_path / "b" / "clip.npz", x=np.full(100, 2.0))
+    assert bench_corpus._members(tmp_path / "b") != a
 
 
 # ----------------------------------------------------------------------------- timing
