@@ -47,6 +47,8 @@ and ``--break`` in brackets):
    corpus job [corpus] (benches/bench_corpus.py: files/s, frames/s, MB/s of ``dirinv
    features`` with 1 and 2 workers and a Dask LocalCluster, against compute-only on one
    core) benches, each ``run(quick) -> list[dict]``, when present.
+7. [reference] (h) dirinv against its own pure-NumPy reference (:mod:`dirinv.reference`):
+   canonicalize + to_invariant of 131,072 x 24 (``--quick``: 16,384), f64 and f32.
 
 The run fails (exit status 1, a summary of the failures at the end of stderr) when a section
 raises (its traceback goes to stderr, the other sections still run) or holds a row whose
@@ -87,7 +89,7 @@ if str(Path(__file__).resolve().parent) not in sys.path:  # imported from elsewh
 from harness import Report, Section, Skipped, require, run_sections  # noqa: E402
 from peers import _torch, numpy_closed_form, scipy_rotation, torch_isaacgym  # noqa: E402
 from targets import check_targets  # noqa: E402
-from timing import best_time  # noqa: E402
+from timing import best_time, timed  # noqa: E402
 
 JOINTS = 24
 HERE = Path(__file__).resolve().parent
@@ -396,6 +398,46 @@ def module_section(
     return Section(name, run)
 
 
+def reference_rows(quick: bool, joints: int = JOINTS) -> List[dict]:
+    """dirinv against its own pure-NumPy reference (:mod:`dirinv.reference`, written for
+    reading): canonicalize the root quaternions (not unit) and rotate the root-relative joint
+    vectors by g_y (to_invariant), both sides doing the same two calls, Y-up, facing +X;
+    131,072 frames (``quick``: 16,384), f64 and f32. ``agree``: the same quaternions up to
+    sign and the same vectors, within the dtype's tolerance."""
+    from dirinv import reference
+
+    frames = 16_384 if quick else 131_072
+    rng = np.random.default_rng(0)
+    rows = []
+    for dtype, tol in ((np.float64, 1e-9), (np.float32, 1e-4)):
+        q = rng.normal(size=(frames, 4)).astype(dtype)
+        v = rng.normal(size=(frames, joints, 3)).astype(dtype)
+
+        def ours(q=q, v=v):
+            return dirinv.canonicalize(q, "x"), dirinv.to_invariant(q[:, None], v, "x")
+
+        def ref(q=q, v=v):
+            return reference.canonicalize(q, "x"), reference.to_invariant(q[:, None], v, "x")
+
+        t_ours, (a0, a1) = timed(ours, min_reps=5, max_reps=5)
+        t_ref, (b0, b1) = timed(ref, min_reps=2, max_reps=2, warmup=0)
+        dots = np.abs(np.sum(a0.astype(np.float64) * b0, axis=-1))
+        diff = max(float(np.abs(dots - 1).max()), float(np.abs(a1 - b1).max()))
+        rows.append(
+            {
+                "dtype": np.dtype(dtype).name,
+                "frames": frames,
+                "joints": joints,
+                "dirinv_s": t_ours,
+                "reference_s": t_ref,
+                "ratio": t_ref / t_ours,
+                "max_abs_diff": diff,
+                "agree": diff <= tol,
+            }
+        )
+    return rows
+
+
 # ----------------------------------------------------------------------------- printing
 
 
@@ -544,6 +586,13 @@ def section_targets(r: Dict[str, Any]) -> List[dict]:
     return targets
 
 
+def section_reference(quick: bool) -> List[dict]:
+    rows = reference_rows(quick)
+    print("\n(h) dirinv against dirinv.reference, canonicalize + to_invariant (pure NumPy)")
+    print_rows(rows)
+    return rows
+
+
 def sections(quick: bool, notes: List[str]) -> List[Section]:
     """Every section of a run, in order; ``needs`` names the results a section reads."""
     return [
@@ -579,6 +628,7 @@ def sections(quick: bool, notes: List[str]) -> List[Section]:
         module_section(
             "corpus", "bench_corpus", "(g) corpus job, dirinv features end to end", quick
         ),
+        Section("reference", lambda r: section_reference(quick)),
     ]
 
 

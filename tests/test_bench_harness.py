@@ -160,6 +160,17 @@ def test_unknown_section_names_are_refused(benches, capsys):
     assert "no section nope" in capsys.readouterr().err
 
 
+def test_reference_section_flags_a_wrong_reference(benches, monkeypatch):
+    from dirinv import reference
+
+    bench = benches("bench")
+    assert all(r["agree"] for r in bench.reference_rows(True, joints=2))
+    to_invariant = reference.to_invariant
+    monkeypatch.setattr(reference, "to_invariant", lambda *a: to_invariant(*a) + 1e-3)
+    rows = bench.reference_rows(True, joints=2)
+    assert [r["agree"] for r in rows] == [False, False]
+
+
 def test_corpus_agreement_compares_arrays_whatever_the_compression(benches, tmp_path):
     bench_corpus = benches("bench_corpus")
     for name, compression, value in (
