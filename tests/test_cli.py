@@ -38,10 +38,11 @@ def test_analyze_every_shared_clip_as_json():
     res = _run("analyze", str(DATA), "--json")
     assert res.returncode == 0, res.stderr
     rows = {r["clip"]: r for r in json.loads(res.stdout)}
-    expected = {p.name for p in (DATA / "bvh").glob("*.bvh")} | {
+    # The folder is walked recursively: bvh/ and every clip of corpus/ too.
+    expected = {p.name for p in DATA.rglob("*.bvh")} | {
         p.name for p in (DATA / "deepmimic").glob("humanoid3d_*.txt") if "character" not in p.name
     }
-    assert set(rows) == expected  # the character file and licences are skipped
+    assert set(rows) == expected  # the character file, READMEs and licences are skipped
     back = rows["humanoid3d_backflip.txt"]
     assert back["facing_near_singular"] and back["clearance_x_deg"] < 15
     assert back["auto"]["rule"] == "lateral"
