@@ -11,10 +11,20 @@ DIST ?= dist
 # The real motion capture the tests read; by default ../shared beside the repository.
 DIRINV_SHARED ?= $(abspath $(CURDIR)/../shared)
 
-.PHONY: help build-dev test test-rust lint fmt typecheck bench fuzz wheel sdist test-wheel test-sdist
+# The emulated aarch64 CPython of test-wheel-aarch64 (.ci/aarch64-python.sh makes it once).
+AARCH64_PY ?= $(CURDIR)/target/aarch64-python
+# The tests the aarch64 wheel runs under emulation: the kernels (every path), the search, the
+# parsers, the features and HumanML3D. The rest of the suite is Python over these.
+AARCH64_TESTS ?= test_reference.py test_invariance.py test_search.py \
+	test_edges.py test_invalid.py test_errors.py test_bvh.py test_bvh_malformed.py \
+	test_deepmimic.py test_features.py test_humanml3d.py
+ARM := aarch64-unknown-linux-gnu
+
+.PHONY: help build-dev test test-rust test-rust-aarch64 lint fmt typecheck bench fuzz wheel \
+	wheel-aarch64 sdist test-wheel test-wheel-aarch64 test-sdist
 
 help: ## list the verbs
-	@grep -E '^[a-z][a-z-]*:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
+	@grep -E '^[a-z][a-z0-9-]*:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-19s %s\n", $$1, $$2}'
 
 build-dev: ## editable install of dirinv with the test and build tools, into the current env
 	$(PYTHON) -m pip install -e ".[dev]"
@@ -49,9 +59,25 @@ bench: ## the full benchmark harness (about 5 minutes)
 fuzz: ## every cargo-fuzz target for FUZZ_SECONDS (default 50) each; installs cargo-fuzz if missing
 	bash rust/fuzz/run.sh
 
-wheel: ## release wheel into dist/ (old dirinv wheels there are removed first)
+wheel: ## manylinux2014 (glibc 2.17) x86_64 release wheel into dist/, linked by zig; tag checked
 	rm -f $(DIST)/dirinv-*.whl
-	maturin build --release -o $(DIST)
+	# zig links against glibc 2.17's symbols whatever this machine's glibc is (ziglang is in
+	# the dev extra); auditwheel then judges the tag (.ci/wheel_tag.py).
+	maturin build --release --compatibility manylinux2014 --zig -o $(DIST)
+	$(PYTHON) .ci/wheel_tag.py $(DIST)/dirinv-*manylinux_2_17_x86_64.whl x86_64
+
+wheel-aarch64: ## manylinux2014 aarch64 wheel into dist/aarch64/, cross-built with zig; tag checked
+	rustup target list --installed | grep -qx $(ARM) || rustup target add $(ARM)
+	rm -f $(DIST)/aarch64/dirinv-*.whl
+	maturin build --release --target $(ARM) --compatibility manylinux2014 --zig -o $(DIST)/aarch64
+	$(PYTHON) .ci/wheel_tag.py $(DIST)/aarch64/dirinv-*manylinux_2_17_aarch64.whl aarch64
+
+test-rust-aarch64: ## the Rust core's tests cross-compiled for aarch64, run under qemu-aarch64
+	# Debian's gcc-aarch64-linux-gnu links them and qemu-user runs them on its arm64 libc.
+	rustup target list --installed | grep -qx $(ARM) || rustup target add $(ARM)
+	CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc \
+	CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64 -L /usr/aarch64-linux-gnu" \
+		cargo test -p dirinv-core --target $(ARM)
 
 sdist: ## source distribution into dist/
 	rm -f $(DIST)/dirinv-*.tar.gz
@@ -104,3 +130,24 @@ test-sdist: sdist wheel ## the sdist holds the sources; a wheel built from it ma
 		print(sys.argv[1].rsplit("/", 1)[-1], "built from the sdist:", len(from_sdist), "files")
 		assert from_sdist == from_tree, f"differ: {sorted(from_sdist ^ from_tree)}"
 	EOF
+
+test-wheel-aarch64: wheel-aarch64 ## the aarch64 wheel in an emulated aarch64 CPython: AARCH64_TESTS
+	# Needs, once as root: dpkg --add-architecture arm64 && apt-get update; apt-get install
+	# qemu-user (.ci/aarch64-python.sh says so when they are missing).
+	bash .ci/aarch64-python.sh "$(AARCH64_PY)"
+	wheel=$$(realpath $(DIST)/aarch64/dirinv-*.whl)
+	echo "wheel: $$(basename "$$wheel")"
+	"$(AARCH64_PY)/bin/pip-install" --no-deps --force-reinstall "$$wheel"
+	tmp=$$(mktemp -d "$${TMPDIR:-/tmp}/dirinv-test-aarch64.XXXXXX")
+	trap 'rm -rf "$$tmp"' EXIT
+	cp -r tests "$$tmp/tests"
+	cd "$$tmp/tests"
+	export PYTHONPATH="$(AARCH64_PY)/site"
+	"$(AARCH64_PY)/bin/python" - <<-'EOF'
+		import platform, dirinv
+		print("dirinv", dirinv.__version__, "on", platform.machine(), "from", dirinv.__file__)
+		assert platform.machine() == "aarch64", platform.machine()
+		assert dirinv.__file__.startswith("$(AARCH64_PY)/site/"), dirinv.__file__
+	EOF
+	DIRINV_SHARED="$(DIRINV_SHARED)" DIRINV_REPO="$(CURDIR)" \
+		"$(AARCH64_PY)/bin/python" -m pytest -q -ra -p no:cacheprovider $(AARCH64_TESTS)
