@@ -11,10 +11,16 @@ DIST ?= dist
 # The real motion capture the tests read; by default ../shared beside the repository.
 DIRINV_SHARED ?= $(abspath $(CURDIR)/../shared)
 
-.PHONY: help build-dev test test-rust lint fmt typecheck bench fuzz wheel sdist test-wheel test-sdist
+# Windows, cross-built from Linux with Debian's mingw-w64 (the GNU toolchain; the release
+# workflow builds the published wheel natively with MSVC). Wine runs the core's tests.
+WINDOWS_TARGET := x86_64-pc-windows-gnu
+WINE ?= wine
+
+.PHONY: help build-dev test test-rust lint fmt typecheck bench fuzz wheel sdist test-wheel test-sdist \
+	cross-windows test-windows
 
 help: ## list the verbs
-	@grep -E '^[a-z][a-z-]*:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
+	@grep -E '^[a-z][a-z-]*:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-13s %s\n", $$1, $$2}'
 
 build-dev: ## editable install of dirinv with the test and build tools, into the current env
 	$(PYTHON) -m pip install -e ".[dev]"
@@ -104,3 +110,47 @@ test-sdist: sdist wheel ## the sdist holds the sources; a wheel built from it ma
 		print(sys.argv[1].rsplit("/", 1)[-1], "built from the sdist:", len(from_sdist), "files")
 		assert from_sdist == from_tree, f"differ: {sorted(from_sdist ^ from_tree)}"
 	EOF
+
+cross-windows: ## Windows wheel cross-built with mingw-w64 into dist/; checks dirinv/_core.pyd and its DLLs
+	# Needs: apt-get install gcc-mingw-w64-x86-64 (or mingw-w64); rustup target add x86_64-pc-windows-gnu.
+	command -v x86_64-w64-mingw32-gcc >/dev/null || { echo "needs mingw-w64: apt-get install gcc-mingw-w64-x86-64"; exit 1; }
+	rustup target list --installed | grep -qx $(WINDOWS_TARGET) || { echo "needs: rustup target add $(WINDOWS_TARGET)"; exit 1; }
+	rm -f $(DIST)/dirinv-*-win_amd64.whl
+	# pyo3 writes python3.dll's import library itself (rust/python/Cargo.toml): no Windows Python.
+	maturin build --release --locked --target $(WINDOWS_TARGET) -o $(DIST)
+	wheels=($(DIST)/dirinv-*-win_amd64.whl)
+	[ $${#wheels[@]} -eq 1 ] || { echo "expected one Windows wheel in $(DIST)/: $${wheels[*]}"; exit 1; }
+	tmp=$$(mktemp -d "$${TMPDIR:-/tmp}/dirinv-cross-windows.XXXXXX")
+	trap 'rm -rf "$$tmp"' EXIT
+	$(PYTHON) - "$${wheels[0]}" "$$tmp" <<-'EOF'
+		import sys, zipfile
+		wheel, tmp = sys.argv[1:]
+		z = zipfile.ZipFile(wheel)
+		names = z.namelist()
+		assert "dirinv/_core.pyd" in names, f"{wheel} lacks dirinv/_core.pyd"
+		z.extract("dirinv/_core.pyd", tmp)
+		print(wheel, "holds dirinv/_core.pyd and", len(names) - 1, "other files")
+	EOF
+	# A mingw runtime DLL (libgcc_s_seh-1.dll, libwinpthread-1.dll...) would be missing on
+	# the user's machine: the extension may import system DLLs and python3.dll only.
+	dlls=$$(x86_64-w64-mingw32-objdump -p "$$tmp/dirinv/_core.pyd" | sed -n 's/^\s*DLL Name: //p')
+	echo "_core.pyd imports:" $$dlls
+	grep -qx python3.dll <<<"$$dlls" || { echo "_core.pyd does not import python3.dll (abi3)"; exit 1; }
+	if grep -i '^lib' <<<"$$dlls"; then echo "_core.pyd needs the mingw runtime DLLs above"; exit 1; fi
+
+test-windows: ## the Rust core's tests cross-built for Windows and run under Wine (private prefix, no display)
+	# Needs: apt-get install gcc-mingw-w64-x86-64 wine wine64; rustup target add x86_64-pc-windows-gnu.
+	command -v x86_64-w64-mingw32-gcc >/dev/null || { echo "needs mingw-w64: apt-get install gcc-mingw-w64-x86-64"; exit 1; }
+	command -v $(WINE) >/dev/null || { echo "needs Wine: apt-get install wine wine64"; exit 1; }
+	rustup target list --installed | grep -qx $(WINDOWS_TARGET) || { echo "needs: rustup target add $(WINDOWS_TARGET)"; exit 1; }
+	prefix=$$(mktemp -d "$${TMPDIR:-/tmp}/dirinv-wine.XXXXXX")
+	export WINEPREFIX="$$prefix" WINEDEBUG=-all
+	trap 'wineserver -k 2>/dev/null || true; rm -rf "$$prefix"' EXIT
+	# No Mono or Gecko installer (no display to ask on); the ProcessPrng stand-in below is native.
+	export WINEDLLOVERRIDES="mscoree,mshtml=;bcryptprimitives=n"
+	timeout 300 wineboot --init
+	# Wine 8.0 (Debian bookworm) has no bcryptprimitives.dll, which every Rust .exe imports.
+	x86_64-w64-mingw32-gcc -O2 -shared -o "$$prefix/drive_c/windows/system32/bcryptprimitives.dll" \
+		rust/wine/bcryptprimitives.c -ladvapi32
+	CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUNNER="timeout 900 $(WINE)" \
+		cargo test --locked -p dirinv-core --target $(WINDOWS_TARGET)
