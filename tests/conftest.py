@@ -29,3 +29,17 @@ def pytest_runtest_setup(item: pytest.Item) -> None:
         path = DATA / mark.args[0] if mark.args else DATA
         if not path.exists():
             pytest.skip(f"{path} is absent (the real data beside the repository)")
+
+
+@pytest.fixture(params=["default", "portable"])
+def files_route(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Runs a test twice: once on dirinv's default file route (``O_TMPFILE`` and folder
+    fsync on Linux) and once with the portable route forced (``DIRINV_PORTABLE_FILES=1``:
+    a named temporary and ``os.replace``, no folder fsync, what Windows does). Returns the
+    route's name. The variable is set in ``os.environ``, so spawned workers and
+    subprocesses take the same route."""
+    if request.param == "portable":
+        monkeypatch.setenv("DIRINV_PORTABLE_FILES", "1")
+    else:
+        monkeypatch.delenv("DIRINV_PORTABLE_FILES", raising=False)
+    return str(request.param)

@@ -1,6 +1,10 @@
 """The corpus job (dirinv._jobs, dirinv._tasks, the CLI's --workers/--dtype/--compress/
 --skip-existing): same bytes for any number of workers, failures isolated per file, atomic
-outputs that survive kill -9, and a resumable job."""
+outputs that survive kill -9, and a resumable job.
+
+The tests that write files take the ``files_route`` fixture (conftest.py): each runs on the
+default route and again with the portable one forced (``DIRINV_PORTABLE_FILES=1``, what
+Windows does), and must give the same results."""
 
 from __future__ import annotations
 
@@ -53,7 +57,7 @@ def crash_on_walk(path: Path) -> _jobs.FileResult:
     return _jobs.FileResult(frames=1)
 
 
-def test_outputs_are_the_same_bytes_for_one_and_two_workers(tmp_path):
+def test_outputs_are_the_same_bytes_for_one_and_two_workers(tmp_path, files_route):
     src = _corpus(tmp_path / "in")
     paths = cli.collect_paths([src])
     runs = {}
@@ -72,7 +76,7 @@ def test_outputs_are_the_same_bytes_for_one_and_two_workers(tmp_path):
     assert (tmp_path / "lib.npz").read_bytes() == runs[1][paths[0].stem + ".npz"]
 
 
-def test_npz_entries_carry_a_fixed_date_and_the_chosen_compression(tmp_path):
+def test_npz_entries_carry_a_fixed_date_and_the_chosen_compression(tmp_path, files_route):
     arrays = {"a": np.arange(1000.0), "b": np.array("text")}
     for compress, method in ((False, zipfile.ZIP_STORED), (True, zipfile.ZIP_DEFLATED)):
         p = _files.atomic_savez(tmp_path / f"x{compress}", compress=compress, **arrays)
@@ -87,7 +91,7 @@ def test_npz_entries_carry_a_fixed_date_and_the_chosen_compression(tmp_path):
     assert (tmp_path / "again.npz").read_bytes() == first
 
 
-def test_replacing_a_file_is_atomic_and_leaves_no_temporary(tmp_path):
+def test_replacing_a_file_is_atomic_and_leaves_no_temporary(tmp_path, files_route):
     p = _files.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
     _files.atomic_savez(p, a=np.ones(3))
     with np.load(p) as z:
@@ -123,7 +127,7 @@ def test_clean_temporaries_removes_only_dirinv_leftovers(tmp_path):
 
 
 @pytest.mark.parametrize("workers", [1, 2])
-def test_a_bad_file_fails_alone(tmp_path, workers):
+def test_a_bad_file_fails_alone(tmp_path, workers, files_route):
     src = _corpus(tmp_path / "in", copies=1)
     (src / "bad.txt").write_text('{"Loop": "wrap", "Frames": [[0.1, 1, 2]]}')
     paths = cli.collect_paths([src])
@@ -142,7 +146,7 @@ def test_a_dying_worker_fails_its_file_only(tmp_path):
     assert sum(r.frames for r in res) == len(SAMPLES) - 1
 
 
-def test_two_inputs_with_one_output_name_are_refused(tmp_path):
+def test_two_inputs_with_one_output_name_are_refused(tmp_path, files_route):
     a, b = tmp_path / "a", tmp_path / "b"
     a.mkdir(), b.mkdir()
     for d in (a, b):
@@ -151,7 +155,7 @@ def test_two_inputs_with_one_output_name_are_refused(tmp_path):
     assert res[0].error is None and "same output file as" in res[1].error
 
 
-def test_skip_existing_leaves_finished_outputs_alone(tmp_path, capsys):
+def test_skip_existing_leaves_finished_outputs_alone(tmp_path, capsys, files_route):
     src = _corpus(tmp_path / "in", copies=1)
     out = tmp_path / "out"
     assert cli.main(["features", str(src), "--out", str(out), "--workers", "1"]) == 0
@@ -167,7 +171,7 @@ def test_skip_existing_leaves_finished_outputs_alone(tmp_path, capsys):
     assert done.stat().st_mtime_ns == stamp
 
 
-def test_dtype_and_compress_options(tmp_path, capsys):
+def test_dtype_and_compress_options(tmp_path, capsys, files_route):
     out = tmp_path / "out"
     argv = ["features", str(SAMPLES[0]), "--out", str(out), "--dtype", "float32"]
     assert cli.main(argv + ["--compress", "zlib"]) == 0
@@ -197,7 +201,8 @@ def test_progress_shows_files_frames_per_second_and_eta():
     assert prog.eta() == pytest.approx((time.perf_counter() - prog.start) * 3, rel=0.2)
 
 
-def test_kill_9_leaves_only_complete_outputs_and_the_job_resumes(tmp_path):
+@pytest.mark.skipif(not hasattr(os, "killpg"), reason="needs POSIX process groups (killpg)")
+def test_kill_9_leaves_only_complete_outputs_and_the_job_resumes(tmp_path, files_route):
     src = _corpus(tmp_path / "in", copies=8)
     out, ref = tmp_path / "out", tmp_path / "ref"
     cmd = [sys.executable, "-m", "dirinv", "features", str(src), "--workers", "2", "--out"]
@@ -214,17 +219,23 @@ def test_kill_9_leaves_only_complete_outputs_and_the_job_resumes(tmp_path):
         time.sleep(0.02)
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
-    left = sorted(out.iterdir())
+    left = sorted(p for p in out.iterdir() if not p.name.startswith("."))
+    hidden = sorted(p.name for p in out.iterdir() if p.name.startswith("."))
     assert 3 <= len(left) < 5 * 8, "the job should have been killed midway"
-    assert all(p.suffix == ".npz" and not p.name.startswith(".") for p in left)
+    assert all(p.suffix == ".npz" for p in left)
     for p in left:
         dirinv.Features.load(p)  # complete and readable
+    if files_route == "portable" or not sys.platform.startswith("linux"):
+        # A write in flight has a name: its temporary, which the resumed job removes.
+        assert all(n.endswith(_files.TMP_SUFFIX) for n in hidden), hidden
+    else:
+        assert hidden == []  # an unnamed O_TMPFILE file leaves nothing
     subprocess.run(cmd + [str(out), "--skip-existing"], env=env, check=True, capture_output=True)
     subprocess.run(cmd + [str(ref), "--workers", "1"], env=env, check=True, capture_output=True)
     assert _tree(out) == _tree(ref)
 
 
-def test_is_complete_tells_whole_outputs_from_cut_ones(tmp_path):
+def test_is_complete_tells_whole_outputs_from_cut_ones(tmp_path, files_route):
     npz = tmp_path / "a.npz"
     _files.atomic_savez(npz, compress=False, a=np.arange(100.0), b=np.eye(3))
     npy = tmp_path / "a.npy"
@@ -242,7 +253,7 @@ def test_is_complete_tells_whole_outputs_from_cut_ones(tmp_path):
     assert _files.is_complete(tmp_path / "notes.txt")
 
 
-def test_skip_existing_redoes_an_output_cut_short(tmp_path):
+def test_skip_existing_redoes_an_output_cut_short(tmp_path, files_route):
     src = _corpus(tmp_path / "in", copies=1)
     out = tmp_path / "out"
     paths = cli.collect_paths([src])
@@ -255,7 +266,7 @@ def test_skip_existing_redoes_an_output_cut_short(tmp_path):
     assert _tree(out) == whole
 
 
-def test_several_workers_leave_the_syncing_to_this_process(tmp_path, monkeypatch):
+def test_several_workers_leave_the_syncing_to_this_process(tmp_path, monkeypatch, files_route):
     """Workers write without fsync; this process fsyncs every output before reporting it,
     and the output folder at the end."""
     synced = []
@@ -285,7 +296,7 @@ def test_several_workers_leave_the_syncing_to_this_process(tmp_path, monkeypatch
     assert synced == []
 
 
-def test_a_file_that_cannot_be_synced_is_reported_failed(tmp_path, monkeypatch):
+def test_a_file_that_cannot_be_synced_is_reported_failed(tmp_path, monkeypatch, files_route):
     def broken(path):
         if str(path).endswith(".npz") and SAMPLES[0].stem in str(path):
             raise OSError(5, "Input/output error")

@@ -9,6 +9,12 @@ the target; elsewhere (no ``O_TMPFILE``: macOS, some filesystems) the whole writ
 such a named temporary. Only a kill between those two steps can leave one;
 :func:`clean_temporaries` removes them (the corpus job calls it on start).
 
+Portability: the ``O_TMPFILE`` route and the fsync of a folder (through a descriptor of the
+folder) are Linux and POSIX features; Windows has neither, and there every write takes the
+named temporary and folders are not synced (:func:`fsync_path`). ``DIRINV_PORTABLE_FILES=1``
+in the environment makes Linux take that same route (:func:`portable_files`, read at every
+write, so worker processes follow it), which is how the tests check it.
+
 Reproducibility: :func:`write_npz` writes ``.npz`` archives with zip entries dated
 1980-01-01 00:00:00 (``np.savez`` stamps the current time into every entry), so outputs are
 byte-for-byte the same whenever and wherever they are written.
@@ -37,9 +43,24 @@ TMP_SUFFIX = ".dirinv-tmp"
 #: The date of every zip entry written by :func:`write_npz` (the earliest zip can store).
 ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
+#: The environment variable that forces the portable route (see the module docstring).
+PORTABLE_ENV = "DIRINV_PORTABLE_FILES"
+
 _O_TMPFILE = getattr(os, "O_TMPFILE", 0)
 # errnos meaning "this filesystem / kernel has no O_TMPFILE": use a named temporary instead.
 _NO_TMPFILE = {errno.EOPNOTSUPP, errno.EISDIR, errno.EINVAL, errno.ENOENT, errno.ENOSYS}
+
+
+def portable_files() -> bool:
+    """Whether writes and syncs use only what Windows also has (a named temporary and
+    ``os.replace``; no folder fsync): on Windows, or when ``DIRINV_PORTABLE_FILES`` is set
+    to anything but ``""`` or ``"0"`` (read at each call).
+
+    >>> import os
+    >>> portable_files() == (os.name == "nt" or os.environ.get(PORTABLE_ENV, "0") != "0")
+    True
+    """
+    return os.name == "nt" or os.environ.get(PORTABLE_ENV, "") not in ("", "0")
 
 
 def _umask_mode() -> int:
@@ -100,7 +121,7 @@ def _link_into_place(fd_path: str, path: Path) -> None:
 
 def _atomic_write_tmpfile(path: Path, write: Callable[[BinaryIO], None], sync: bool) -> bool:
     """The O_TMPFILE route; False if this system or filesystem cannot do it."""
-    if not _O_TMPFILE or not os.path.isdir("/proc/self/fd"):
+    if not _O_TMPFILE or portable_files() or not os.path.isdir("/proc/self/fd"):
         return False
     try:
         fd = os.open(path.parent, os.O_WRONLY | _O_TMPFILE | getattr(os, "O_CLOEXEC", 0), 0o666)
@@ -293,15 +314,16 @@ def atomic_write_bytes(path: Union[str, Path], data: bytes) -> Path:
 def fsync_path(path: Union[str, Path]) -> None:
     """fsync the file (or folder) at ``path``: makes an output written with ``sync=False``
     durable later, from any thread or process (the page cache is the system's). Windows
-    syncs only files opened for writing and cannot open a folder: there a folder is left
-    alone and a file is opened read-write."""
+    syncs only files opened for writing and cannot open a folder: there (and under
+    :func:`portable_files`) a folder is left alone and a file is opened read-write."""
     is_dir = os.path.isdir(path)
-    if is_dir and os.name == "nt":
+    portable = portable_files()
+    if is_dir and portable:
         return
     if is_dir:
         flags = os.O_RDONLY | getattr(os, "O_DIRECTORY", 0)
     else:
-        flags = os.O_RDWR if os.name == "nt" else os.O_RDONLY
+        flags = os.O_RDWR if portable else os.O_RDONLY
     fd = os.open(path, flags)
     try:
         os.fsync(fd)
