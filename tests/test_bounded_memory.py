@@ -50,7 +50,8 @@ def _peak_python(call) -> tuple[int, BaseException]:
 
 def _max_rss_kb(code: str) -> int:
     """Peak resident size (KiB) of a fresh interpreter that runs ``code`` after importing
-    dirinv; the code must print nothing."""
+    dirinv; the code must print nothing. Skips where there is no ``resource`` (Windows)."""
+    pytest.importorskip("resource", reason="peak RSS through resource.getrusage (POSIX)")
     prog = "\n".join(
         [
             "import resource, sys",

@@ -83,6 +83,7 @@ def test_cluster_job_is_the_local_job_byte_for_byte(tmp_path, cluster, capsys):
     assert sum(r.error is not None for r in local) == 1
 
 
+@pytest.mark.skipif(not hasattr(signal, "SIGKILL"), reason="needs POSIX SIGKILL")
 def test_a_killed_worker_is_retried_and_nothing_is_lost_or_twice(tmp_path, cluster):
     c = cluster
     paths = _corpus(tmp_path / "in", copies=6)
