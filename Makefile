@@ -80,8 +80,11 @@ wheel-aarch64: ## manylinux2014 aarch64 wheel into dist/aarch64/, cross-built wi
 test-rust-aarch64: ## the Rust core's tests cross-compiled for aarch64, run under qemu-aarch64
 	# Debian's gcc-aarch64-linux-gnu links them and qemu-user runs them on its arm64 libc.
 	rustup target list --installed | grep -qx $(ARM) || rustup target add $(ARM)
+	# Optimised, with debug assertions kept: unoptimised under emulation, the streamed-store
+	# and invalid-row tests took minutes each.
 	CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_LINKER=aarch64-linux-gnu-gcc \
 	CARGO_TARGET_AARCH64_UNKNOWN_LINUX_GNU_RUNNER="qemu-aarch64 -L /usr/aarch64-linux-gnu" \
+	CARGO_PROFILE_DEV_OPT_LEVEL=3 CARGO_PROFILE_DEV_DEBUG=0 \
 		cargo test -p dirinv-core --target $(ARM)
 
 sdist: ## source distribution into dist/
@@ -158,9 +161,9 @@ test-wheel-aarch64: wheel-aarch64 ## the aarch64 wheel in an emulated aarch64 CP
 		"$(AARCH64_PY)/bin/python" -m pytest -q -ra -p no:cacheprovider $(AARCH64_TESTS)
 
 cross-windows: ## Windows wheel cross-built with mingw-w64 into dist/; checks dirinv/_core.pyd and its DLLs
-	# Needs: apt-get install gcc-mingw-w64-x86-64 (or mingw-w64); rustup target add x86_64-pc-windows-gnu.
+	# Needs: apt-get install gcc-mingw-w64-x86-64 (or mingw-w64); the rustup target is added if missing.
 	command -v x86_64-w64-mingw32-gcc >/dev/null || { echo "needs mingw-w64: apt-get install gcc-mingw-w64-x86-64"; exit 1; }
-	rustup target list --installed | grep -qx $(WINDOWS_TARGET) || { echo "needs: rustup target add $(WINDOWS_TARGET)"; exit 1; }
+	rustup target list --installed | grep -qx $(WINDOWS_TARGET) || rustup target add $(WINDOWS_TARGET)
 	rm -f $(DIST)/dirinv-*-win_amd64.whl
 	# pyo3 writes python3.dll's import library itself (rust/python/Cargo.toml): no Windows Python.
 	maturin build --release --locked --target $(WINDOWS_TARGET) -o $(DIST)
@@ -185,10 +188,10 @@ cross-windows: ## Windows wheel cross-built with mingw-w64 into dist/; checks di
 	if grep -i '^lib' <<<"$$dlls"; then echo "_core.pyd needs the mingw runtime DLLs above"; exit 1; fi
 
 test-windows: ## the Rust core's tests cross-built for Windows and run under Wine (private prefix, no display)
-	# Needs: apt-get install gcc-mingw-w64-x86-64 wine wine64; rustup target add x86_64-pc-windows-gnu.
+	# Needs: apt-get install gcc-mingw-w64-x86-64 wine wine64; the rustup target is added if missing.
 	command -v x86_64-w64-mingw32-gcc >/dev/null || { echo "needs mingw-w64: apt-get install gcc-mingw-w64-x86-64"; exit 1; }
 	command -v $(WINE) >/dev/null || { echo "needs Wine: apt-get install wine wine64"; exit 1; }
-	rustup target list --installed | grep -qx $(WINDOWS_TARGET) || { echo "needs: rustup target add $(WINDOWS_TARGET)"; exit 1; }
+	rustup target list --installed | grep -qx $(WINDOWS_TARGET) || rustup target add $(WINDOWS_TARGET)
 	prefix=$$(mktemp -d "$${TMPDIR:-/tmp}/dirinv-wine.XXXXXX")
 	export WINEPREFIX="$$prefix" WINEDEBUG=-all
 	trap 'wineserver -k 2>/dev/null || true; rm -rf "$$prefix"' EXIT
