@@ -5,10 +5,8 @@
 //! over chunks, conventions and CPUs is [`super::fused`].
 
 use super::conventions::{DirT, Up};
-use super::rows::{
-    fill_nan, first_bad_frame, load, nan_bad_vectors, read_parts, store, write_parts,
-};
-use super::scalar::{yaw_cs, yaw_quat_of, yaw_rotate, BLOCK};
+use super::rows::{read_parts, write_parts};
+use super::scalar::{frames_scalar, yaw_rotate, BLOCK};
 use super::stream::stream_copy;
 use crate::real::Real;
 
@@ -82,9 +80,11 @@ impl<T: Real> Block<T> {
 }
 
 /// Yaw and canonical quaternion of the `qrows.len() / 4` frames of one block, one frame per
-/// lane of a branch-free loop (so it vectorises across frames). Same arithmetic as
-/// [`load`], [`yaw_cs`] (glam's `mul_vec3`), [`half_angle`](super::scalar::half_angle)
-/// and `g_y * q`. Returns `false` if some quaternion has zero norm or is not finite (the
+/// lane of a branch-free loop (so it vectorises across frames). The same operations in the
+/// same order as the per-frame formulas [`load`](super::rows::load),
+/// [`yaw_cs`](super::scalar::yaw_cs) (glam's `mul_vec3`),
+/// [`half_angle`](super::scalar::half_angle) and [`yaw_times`](super::scalar::yaw_times),
+/// so bitwise the same values ([`super::Kernel::Scalar`] runs those). Returns `false` if some quaternion has zero norm or is not finite (the
 /// results are then garbage).
 #[inline(always)]
 pub(super) fn yaw_block<T: Real, const Z: bool, const SF: bool>(
@@ -174,10 +174,9 @@ pub(super) struct Inputs<'a, T> {
 
 /// Block `b0..b0 + n` of the chunk that starts at frame `r0` (whose outputs are `oq`, `ov`)
 /// after it failed the fast checks, off the hot loop: its first unusable frame (unless
-/// `nan`), else the block redone frame by frame through the scalar path (`load`, `yaw_cs`,
-/// `yaw_rotate`): for quaternions too small or too large for the block kernel's squared
-/// norm, and (under [`super::OnInvalid::Nan`]) unusable rows: a bad quaternion gives a NaN
-/// output quaternion and NaN vectors, a non-finite vector a NaN output vector.
+/// `nan`), else the block redone frame by frame by [`frames_scalar`] (bitwise what the
+/// block gives for its usable frames): for quaternions too small or too large for the block
+/// kernel's squared norm, and (under [`super::OnInvalid::Nan`]) unusable rows.
 #[cold]
 #[inline(never)]
 #[allow(clippy::too_many_arguments)]
@@ -191,48 +190,10 @@ pub(super) fn slow_block<T: Real>(
     oq: Option<&mut [T]>,
     ov: &mut [T],
 ) -> Option<usize> {
-    let Inputs {
-        quat,
-        vecs,
-        k,
-        d,
-        nan,
-        ..
-    } = inp;
-    let stride = 3 * k;
-    let first = r0 + b0;
-    let mut oq = oq.map(|o| &mut o[4 * b0..4 * (b0 + n)]);
+    let stride = 3 * inp.k;
+    let oq = oq.map(|o| &mut o[4 * b0..4 * (b0 + n)]);
     let ov = &mut ov[stride * b0..stride * (b0 + n)];
-    if !nan {
-        let bad = first_bad_frame(quat, vecs, stride, first, n, sf);
-        if bad.is_some() {
-            return bad;
-        }
-    }
-    let up = if z_up { Up::Z } else { Up::Y };
-    for i in 0..n {
-        let r = first + i;
-        let Ok(q) = load::<T>(&quat[4 * r..4 * r + 4], sf) else {
-            if let Some(o) = oq.as_deref_mut() {
-                fill_nan(&mut o[4 * i..4 * i + 4]);
-            }
-            fill_nan(&mut ov[stride * i..stride * (i + 1)]);
-            continue;
-        };
-        let (c, s, _, _) = yaw_cs(q, d, up);
-        if let Some(o) = oq.as_deref_mut() {
-            store::<T>(yaw_quat_of(c, s, up) * q, &mut o[4 * i..4 * i + 4], sf);
-        }
-        let vrow = &vecs[stride * r..stride * (r + 1)];
-        let orow = &mut ov[stride * i..stride * (i + 1)];
-        for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
-            yaw_rotate(c, s, v, o, up);
-        }
-        if !T::none_special(vrow) {
-            nan_bad_vectors(vrow, orow);
-        }
-    }
-    None
+    frames_scalar(inp, z_up, sf, r0 + b0, n, oq, ov)
 }
 
 /// Writes the canonical quaternions of the `n` frames of block `b` into `orows`; with

@@ -1,20 +1,26 @@
 //! The fused yaw kernel's dispatch: the conventions fixed at compile time, the frames cut
-//! into chunks run in parallel, and on each chunk the AVX2 kernel ([`super::lanes`]) where
-//! the CPU has it, else the portable one ([`super::block`]), with streaming stores for huge
-//! outputs.
+//! into chunks run in parallel, and on each chunk the path [`super::kernel`] chose: the
+//! AVX2 kernel ([`super::lanes`]) where the CPU has it, else the portable one
+//! ([`super::block`]), with streaming stores for huge outputs; or the per-frame formulas
+//! ([`super::scalar::frames_scalar`]).
 
 use super::block::{yaw_frames_chunk, Inputs};
 use super::conventions::{Conventions, DirT, Direction, Up};
+use super::kernel::{active_kernel, Kernel};
 #[cfg(target_arch = "x86_64")]
 use super::lanes::fused_chunk;
 use super::rows::frame_error;
+use super::scalar::frames_scalar;
 use super::stream::{stream_fence, STREAM_BYTES};
 use crate::error::Result;
 use crate::par::{for_row_chunks, for_row_chunks2};
 use crate::real::Real;
 
-/// Runs [`yaw_frames_chunk`] over all frames in parallel, conventions fixed at compile time.
+/// Runs the kernel `path` (resolved: never [`Kernel::Auto`]) over all frames in parallel,
+/// conventions fixed at compile time.
+#[allow(clippy::too_many_arguments)]
 fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
+    path: Kernel,
     quat: &[T],
     vecs: &[T],
     k: usize,
@@ -25,12 +31,15 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
 ) -> Option<usize> {
     let stride = 3 * k;
     let work = 8 + 2 * stride;
-    let wide = wide_simd();
+    // `is_available` checks AVX2 again (a cached test), so no setting can run it without.
+    let wide = path == Kernel::Avx2 && path.is_available();
+    let scalar = path == Kernel::Scalar;
     // Streaming pays where the kernel is memory-bound: every type on the fused AVX2 pass,
     // which streams from registers; f64 on the portable pass, whose extra trip through the
     // scratch costs f32, nearer its compute limit there, about as much as it saves
-    // (benches/bench.py, rust/core/benches).
+    // (benches/bench.py, rust/core/benches). The per-frame path never streams.
     let stream = cfg!(target_arch = "x86_64")
+        && !scalar
         && (wide || core::mem::size_of::<T>() == 8)
         && core::mem::size_of_val(ov) >= STREAM_BYTES;
     let inp = Inputs {
@@ -42,9 +51,12 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
         nan,
     };
     let chunk = |r0: usize, rows: usize, oq: Option<&mut [T]>, ov: &mut [T]| {
+        if scalar {
+            return frames_scalar(inp, Z, SF, r0, rows, oq, ov);
+        }
         #[cfg(target_arch = "x86_64")]
         let bad = if wide {
-            // SAFETY: `wide_simd` checked at run time that this CPU has AVX2.
+            // SAFETY: `wide` checked at run time that this CPU has AVX2.
             unsafe { yaw_frames_chunk_avx2::<T, Z, SF>(inp, r0, rows, oq, ov) }
         } else {
             yaw_frames_chunk::<T, Z, SF>(inp, r0, rows, oq, ov)
@@ -69,21 +81,6 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
     }
 }
 
-/// Whether the wider SIMD path can run on this CPU (AVX2, detected at run time: the wheels
-/// are built for the x86-64 baseline, SSE2). Both paths do the same IEEE operations in the
-/// same order (no FMA contraction), so their results are bitwise identical.
-#[inline]
-fn wide_simd() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::arch::is_x86_feature_detected!("avx2")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
-}
-
 /// The fused yaw kernel on one chunk, compiled for AVX2 (8 f32 / 4 f64 lanes): the
 /// interleaved vector pass of [`fused_chunk`] for f32 and f64.
 ///
@@ -102,7 +99,10 @@ unsafe fn yaw_frames_chunk_avx2<T: Real, const Z: bool, const SF: bool>(
     unsafe { fused_chunk::<T, Z, SF>(inp, r0, rows, oq, ov) }
 }
 
-/// Dispatches the fused yaw kernel on the conventions (lengths checked; `k` may be 0).
+/// Dispatches the fused yaw kernel on the path [`active_kernel`] (read once, on the calling
+/// thread) and the conventions (lengths checked; `k` may be 0). Every path does the same
+/// IEEE operations in the same order (no FMA contraction), so their results are bitwise
+/// identical (`tests_paths`, `tests_prop`).
 pub(super) fn yaw_frames<T: Real>(
     quat: &[T],
     vecs: &[T],
@@ -114,11 +114,12 @@ pub(super) fn yaw_frames<T: Real>(
 ) -> Result<()> {
     let d = dir.cast::<T>();
     let nan = conv.on_invalid.is_nan();
+    let p = active_kernel();
     let bad = match (conv.up, conv.scalar_first) {
-        (Up::Y, false) => yaw_frames_par::<T, false, false>(quat, vecs, k, &d, oq, ov, nan),
-        (Up::Y, true) => yaw_frames_par::<T, false, true>(quat, vecs, k, &d, oq, ov, nan),
-        (Up::Z, false) => yaw_frames_par::<T, true, false>(quat, vecs, k, &d, oq, ov, nan),
-        (Up::Z, true) => yaw_frames_par::<T, true, true>(quat, vecs, k, &d, oq, ov, nan),
+        (Up::Y, false) => yaw_frames_par::<T, false, false>(p, quat, vecs, k, &d, oq, ov, nan),
+        (Up::Y, true) => yaw_frames_par::<T, false, true>(p, quat, vecs, k, &d, oq, ov, nan),
+        (Up::Z, false) => yaw_frames_par::<T, true, false>(p, quat, vecs, k, &d, oq, ov, nan),
+        (Up::Z, true) => yaw_frames_par::<T, true, true>(p, quat, vecs, k, &d, oq, ov, nan),
     };
     match bad {
         None => Ok(()),

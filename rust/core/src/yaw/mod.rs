@@ -12,10 +12,16 @@
 //! row is an error that names the first such row, or with [`OnInvalid::Nan`] a NaN output
 //! row (a non-finite vector: a NaN output vector). The policy is looked at only where a row
 //! has already failed its check, so valid batches run the same code either way.
+//!
+//! The fused kernel of [`canonicalize`], [`to_invariant`] and [`canonicalize_with_vectors`]
+//! has several paths ([`Kernel`]: AVX2, portable blocks, per-frame formulas), chosen from
+//! the CPU or forced with [`set_kernel`]; they give bitwise identical results, which the
+//! tests check on every path the host has.
 
 mod block;
 mod conventions;
 mod fused;
+mod kernel;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
 mod rows;
@@ -26,6 +32,7 @@ mod stage;
 mod stream;
 
 pub use conventions::{Conventions, Direction, OnInvalid, Up};
+pub use kernel::{active_kernel, available_kernels, kernel, set_kernel, Kernel};
 pub(crate) use rows::load;
 
 use crate::error::{Error, Result};
@@ -259,5 +266,9 @@ pub fn canonicalize_with_vectors<T: Real>(
 mod tests;
 #[cfg(test)]
 mod tests_invalid;
+#[cfg(test)]
+mod tests_paths;
+#[cfg(test)]
+mod tests_prop;
 #[cfg(test)]
 mod tests_simd;

@@ -1,8 +1,12 @@
 //! The row-at-a-time kernels: yaw of one quaternion, half angle, yaw rotation of a vector,
-//! and the checked loops over quaternion rows and over frames that run them.
+//! the checked loops over quaternion rows and over frames that run them, and the fused
+//! kernel done frame by frame with them ([`frames_scalar`]).
 
+use super::block::Inputs;
 use super::conventions::{Conventions, DirT, Up};
-use super::rows::{fill_nan, first_bad_frame, frame_error, load, nan_bad_vectors, quat_error};
+use super::rows::{
+    fill_nan, first_bad_frame, frame_error, load, nan_bad_vectors, quat_error, write_parts,
+};
 use super::{check_frames, check_len};
 use crate::error::Result;
 use crate::par::for_row_chunks;
@@ -48,6 +52,30 @@ pub(super) fn yaw_quat_of<T: Real>(c: T, s: T, up: Up) -> T::Quat {
     match up {
         Up::Y => T::quat(T::ZERO, sh, T::ZERO, w),
         Up::Z => T::quat(T::ZERO, T::ZERO, sh, w),
+    }
+}
+
+/// `g_0 = g_y * q` in (x, y, z, w) parts, `g_y` the rotation about +up by the angle with
+/// cosine `c` and sine `s`: only the products by the two non-zero parts of `g_y`, in the
+/// block kernel's order (glam's `g_y * q` adds the products by its zeros too, which can
+/// flip the sign of a zero part).
+#[inline(always)]
+pub(super) fn yaw_times<T: Real>(c: T, s: T, q: T::Quat, up: Up) -> [T; 4] {
+    let (wh, sh) = half_angle(c, s);
+    let [x, y, z, w] = T::quat_parts(q);
+    match up {
+        Up::Y => [
+            wh * x + sh * z,
+            wh * y + sh * w,
+            wh * z - sh * x,
+            wh * w - sh * y,
+        ],
+        Up::Z => [
+            wh * x - sh * y,
+            wh * y + sh * x,
+            wh * z + sh * w,
+            wh * w - sh * z,
+        ],
     }
 }
 
@@ -163,4 +191,55 @@ where
         None => Ok(()),
         Some(frame) => Err(frame_error(quat, vecs, k, frame, sf)),
     }
+}
+
+/// The fused yaw kernel done frame by frame with the per-frame formulas ([`load`],
+/// [`yaw_cs`], [`yaw_times`], [`yaw_rotate`]), no blocks: frames `first..first + n` of
+/// `inp` into `oq` (their canonical quaternions, if any) and `ov` (their vectors rotated by
+/// `g_y`), which hold exactly those frames. Returns the first unusable frame, unless
+/// `inp.nan`: then a bad quaternion gives a NaN output quaternion and NaN vectors, a
+/// non-finite vector a NaN output vector. The block kernels redo a block that fails a check
+/// with this ([`super::block::slow_block`]), and [`super::Kernel::Scalar`] runs it on
+/// every chunk.
+#[allow(clippy::too_many_arguments)]
+pub(super) fn frames_scalar<T: Real>(
+    inp: Inputs<'_, T>,
+    z_up: bool,
+    sf: bool,
+    first: usize,
+    n: usize,
+    mut oq: Option<&mut [T]>,
+    ov: &mut [T],
+) -> Option<usize> {
+    let (quat, vecs, d, stride) = (inp.quat, inp.vecs, inp.d, 3 * inp.k);
+    if !inp.nan {
+        let bad = first_bad_frame(quat, vecs, stride, first, n, sf);
+        if bad.is_some() {
+            return bad;
+        }
+    }
+    let up = if z_up { Up::Z } else { Up::Y };
+    for i in 0..n {
+        let r = first + i;
+        let orow = &mut ov[stride * i..stride * (i + 1)];
+        let Ok(q) = load::<T>(&quat[4 * r..4 * r + 4], sf) else {
+            if let Some(o) = oq.as_deref_mut() {
+                fill_nan(&mut o[4 * i..4 * i + 4]);
+            }
+            fill_nan(orow);
+            continue;
+        };
+        let (c, s, _, _) = yaw_cs(q, d, up);
+        if let Some(o) = oq.as_deref_mut() {
+            write_parts(&mut o[4 * i..4 * i + 4], yaw_times(c, s, q, up), sf);
+        }
+        let vrow = &vecs[stride * r..stride * (r + 1)];
+        for (v, o) in vrow.chunks_exact(3).zip(orow.chunks_exact_mut(3)) {
+            yaw_rotate(c, s, v, o, up);
+        }
+        if !T::none_special(vrow) {
+            nan_bad_vectors(vrow, orow);
+        }
+    }
+    None
 }

@@ -1,6 +1,7 @@
 //! `OnInvalid::Nan`: bad rows become NaN rows, every other row is bitwise what a batch of
 //! only the good rows gives, on batches large enough to run in parallel.
 
+use super::tests_paths::each_path;
 use super::*;
 
 const FRAMES: usize = 40_000;
@@ -76,59 +77,63 @@ fn same_or_nan(got: &[f64], want: &[f64], stride: usize, nan_rows: &[usize]) {
 
 #[test]
 fn nan_policy_on_quaternion_row_kernels() {
-    let (quat, _, bad_q, _) = inputs();
-    let (good, _) = repaired(&quat, &[], &bad_q, &[]);
-    for (up, sf) in [(Up::Y, false), (Up::Z, true)] {
-        let d = Direction::new([0.3, 0.2, 0.9], up).unwrap();
-        let (nan, raise) = (conv(up, sf, OnInvalid::Nan), conv(up, sf, OnInvalid::Raise));
-        type Kernel = fn(&[f64], &Direction, Conventions, &mut [f64]) -> Result<()>;
-        let kernels: [(Kernel, usize); 4] = [
-            (yaw_angle, 1),
-            (yaw_quat, 4),
-            (clearance, 1),
-            (canonicalize, 4),
-        ];
-        for (f, stride) in kernels {
-            let mut got = vec![0.0; stride * FRAMES];
+    each_path(|| {
+        let (quat, _, bad_q, _) = inputs();
+        let (good, _) = repaired(&quat, &[], &bad_q, &[]);
+        for (up, sf) in [(Up::Y, false), (Up::Z, true)] {
+            let d = Direction::new([0.3, 0.2, 0.9], up).unwrap();
+            let (nan, raise) = (conv(up, sf, OnInvalid::Nan), conv(up, sf, OnInvalid::Raise));
+            type Kernel = fn(&[f64], &Direction, Conventions, &mut [f64]) -> Result<()>;
+            let kernels: [(Kernel, usize); 4] = [
+                (yaw_angle, 1),
+                (yaw_quat, 4),
+                (clearance, 1),
+                (canonicalize, 4),
+            ];
+            for (f, stride) in kernels {
+                let mut got = vec![0.0; stride * FRAMES];
+                let mut want = got.clone();
+                assert!(f(&quat, &d, raise, &mut got).is_err());
+                f(&quat, &d, nan, &mut got).unwrap();
+                f(&good, &d, raise, &mut want).unwrap();
+                same_or_nan(&got, &want, stride, &bad_q);
+            }
+            let mut got = vec![0.0; 4 * FRAMES];
             let mut want = got.clone();
-            assert!(f(&quat, &d, raise, &mut got).is_err());
-            f(&quat, &d, nan, &mut got).unwrap();
-            f(&good, &d, raise, &mut want).unwrap();
-            same_or_nan(&got, &want, stride, &bad_q);
+            multiply(&good, &quat, sf, OnInvalid::Nan, &mut got).unwrap();
+            multiply(&good, &good, sf, OnInvalid::Raise, &mut want).unwrap();
+            same_or_nan(&got, &want, 4, &bad_q);
         }
-        let mut got = vec![0.0; 4 * FRAMES];
-        let mut want = got.clone();
-        multiply(&good, &quat, sf, OnInvalid::Nan, &mut got).unwrap();
-        multiply(&good, &good, sf, OnInvalid::Raise, &mut want).unwrap();
-        same_or_nan(&got, &want, 4, &bad_q);
-    }
+    });
 }
 
 #[test]
 fn nan_policy_on_vector_kernels() {
-    let (quat, vecs, bad_q, bad_v) = inputs();
-    let (gq, gv) = repaired(&quat, &vecs, &bad_q, &bad_v);
-    // Output vectors that must be NaN: all of a bad frame's, and each bad vector.
-    let mut nan_vecs: Vec<usize> = bad_q.iter().flat_map(|&f| K * f..K * f + K).collect();
-    nan_vecs.extend(&bad_v);
-    let n = 3 * K * FRAMES;
-    for (up, sf) in [(Up::Y, true), (Up::Z, false)] {
-        let d = Direction::new([0.9, -0.1, 0.2], up).unwrap();
-        let (nan, raise) = (conv(up, sf, OnInvalid::Nan), conv(up, sf, OnInvalid::Raise));
-        let (mut got, mut want) = (vec![0.0; n], vec![0.0; n]);
-        to_invariant(&quat, &vecs, K, &d, nan, &mut got).unwrap();
-        to_invariant(&gq, &gv, K, &d, raise, &mut want).unwrap();
-        same_or_nan(&got, &want, 3, &nan_vecs);
-        rotate(&quat, &vecs, K, sf, OnInvalid::Nan, &mut got).unwrap();
-        rotate(&gq, &gv, K, sf, OnInvalid::Raise, &mut want).unwrap();
-        same_or_nan(&got, &want, 3, &nan_vecs);
-        let (mut gotq, mut wantq) = (vec![0.0; 4 * FRAMES], vec![0.0; 4 * FRAMES]);
-        canonicalize_with_vectors(&quat, &vecs, K, &d, nan, &mut gotq, &mut got).unwrap();
-        canonicalize_with_vectors(&gq, &gv, K, &d, raise, &mut wantq, &mut want).unwrap();
-        same_or_nan(&got, &want, 3, &nan_vecs);
-        // A bad vector leaves its frame's quaternion alone.
-        same_or_nan(&gotq, &wantq, 4, &bad_q);
-        let e = canonicalize_with_vectors(&quat, &vecs, K, &d, raise, &mut gotq, &mut got);
-        assert!(e.is_err());
-    }
+    each_path(|| {
+        let (quat, vecs, bad_q, bad_v) = inputs();
+        let (gq, gv) = repaired(&quat, &vecs, &bad_q, &bad_v);
+        // Output vectors that must be NaN: all of a bad frame's, and each bad vector.
+        let mut nan_vecs: Vec<usize> = bad_q.iter().flat_map(|&f| K * f..K * f + K).collect();
+        nan_vecs.extend(&bad_v);
+        let n = 3 * K * FRAMES;
+        for (up, sf) in [(Up::Y, true), (Up::Z, false)] {
+            let d = Direction::new([0.9, -0.1, 0.2], up).unwrap();
+            let (nan, raise) = (conv(up, sf, OnInvalid::Nan), conv(up, sf, OnInvalid::Raise));
+            let (mut got, mut want) = (vec![0.0; n], vec![0.0; n]);
+            to_invariant(&quat, &vecs, K, &d, nan, &mut got).unwrap();
+            to_invariant(&gq, &gv, K, &d, raise, &mut want).unwrap();
+            same_or_nan(&got, &want, 3, &nan_vecs);
+            rotate(&quat, &vecs, K, sf, OnInvalid::Nan, &mut got).unwrap();
+            rotate(&gq, &gv, K, sf, OnInvalid::Raise, &mut want).unwrap();
+            same_or_nan(&got, &want, 3, &nan_vecs);
+            let (mut gotq, mut wantq) = (vec![0.0; 4 * FRAMES], vec![0.0; 4 * FRAMES]);
+            canonicalize_with_vectors(&quat, &vecs, K, &d, nan, &mut gotq, &mut got).unwrap();
+            canonicalize_with_vectors(&gq, &gv, K, &d, raise, &mut wantq, &mut want).unwrap();
+            same_or_nan(&got, &want, 3, &nan_vecs);
+            // A bad vector leaves its frame's quaternion alone.
+            same_or_nan(&gotq, &wantq, 4, &bad_q);
+            let e = canonicalize_with_vectors(&quat, &vecs, K, &d, raise, &mut gotq, &mut got);
+            assert!(e.is_err());
+        }
+    });
 }
