@@ -1,5 +1,5 @@
 //! The fused yaw kernel's dispatch: the conventions fixed at compile time, the frames cut
-//! into chunks run in parallel, and on each chunk the path [`super::kernel`] chose: the
+//! into chunks run in parallel, and on each chunk the path [`active_kernel`] chose: the
 //! AVX2 kernel ([`super::lanes`]) where the CPU has it, else the portable one
 //! ([`super::block`]), with streaming stores for huge outputs; or the per-frame formulas
 //! ([`super::scalar::frames_scalar`]).
