@@ -78,6 +78,18 @@ def set_num_threads(n: int) -> None:
 def get_num_threads() -> int:
     """The number of worker threads dirinv uses now."""
 
+def _set_kernel(name: str) -> str:
+    """Chooses the fused yaw kernel's path (``"auto"``, ``"avx2"``, ``"portable"`` or
+    ``"scalar"``) for every later call and returns the previous choice. Raises
+    ``ValueError`` for another name, or for ``"avx2"`` on a CPU without AVX2. For tests;
+    ``DIRINV_KERNEL`` sets it at import."""
+
+def _kernel() -> str:
+    """The name of the path the fused yaw kernel takes now (``"auto"`` resolved)."""
+
+def _kernels() -> List[str]:
+    """The names of the paths this CPU can run, fastest first."""
+
 def crc32(data: npt.NDArray[np.uint8], value: int = 0) -> int:
     """``zlib.crc32`` of the bytes of a C-contiguous 1-D uint8 array, continuing from
     ``value``, with the GIL released (several times zlib's speed)."""

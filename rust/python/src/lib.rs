@@ -17,6 +17,7 @@ mod crc;
 mod deepmimic;
 mod humanml3d;
 mod interrupt;
+mod kernel;
 mod search;
 mod yaw;
 
@@ -143,6 +144,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OverlapError", m.py().get_type::<OverlapError>())?;
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
+    kernel::register(m)?;
     yaw::register(m)?;
     bvh::register(m)?;
     deepmimic::register(m)?;
