@@ -11,10 +11,10 @@ DIST ?= dist
 # The real motion capture the tests read; by default ../shared beside the repository.
 DIRINV_SHARED ?= $(abspath $(CURDIR)/../shared)
 
-.PHONY: help build-dev test test-rust lint fmt typecheck bench fuzz wheel sdist test-wheel test-sdist
+.PHONY: help build-dev test test-rust test-kernels lint fmt typecheck bench fuzz wheel sdist test-wheel test-sdist
 
 help: ## list the verbs
-	@grep -E '^[a-z][a-z-]*:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-11s %s\n", $$1, $$2}'
+	@grep -E '^[a-z][a-z-]*:.*## ' $(MAKEFILE_LIST) | awk -F':.*## ' '{printf "  make %-12s %s\n", $$1, $$2}'
 
 build-dev: ## editable install of dirinv with the test and build tools, into the current env
 	$(PYTHON) -m pip install -e ".[dev]"
@@ -24,6 +24,22 @@ test: ## the README's test command (after an install: make build-dev)
 
 test-rust: ## the Rust core's own tests
 	cargo test -p dirinv-core
+
+# The Python tests that run the fused yaw kernel; `make test` runs them on the auto path.
+KERNEL_TESTS := tests/test_reference.py tests/test_invariance.py tests/test_invalid.py \
+	tests/test_edges.py
+
+test-kernels: ## every fused-kernel path, bit for bit: core yaw tests, test_kernel_paths.py, KERNEL_TESTS per path
+	# The core's yaw tests run every path the host has, each in turn (release: the
+	# proptest and the 64 MiB outputs are slow unoptimised).
+	cargo test -p dirinv-core --release --lib yaw::
+	$(PYTHON) -m pytest -q tests/test_kernel_paths.py
+	for k in portable scalar; do
+		got=$$(DIRINV_KERNEL=$$k $(PYTHON) -c 'import dirinv._core as c; print(c._kernel())')
+		[ "$$got" = "$$k" ] || { echo "DIRINV_KERNEL=$$k ran the $$got path"; exit 1; }
+		echo "KERNEL_TESTS with DIRINV_KERNEL=$$k"
+		DIRINV_KERNEL=$$k $(PYTHON) -m pytest -q $(KERNEL_TESTS)
+	done
 
 lint: ## rustfmt check, clippy and rustdoc with warnings as errors, ruff check and ruff format --check
 	cargo fmt --all -- --check
