@@ -15,7 +15,7 @@ DIRINV_SHARED ?= $(abspath $(CURDIR)/../shared)
 AARCH64_PY ?= $(CURDIR)/target/aarch64-python
 # The tests the aarch64 wheel runs under emulation: the kernels (every path), the search, the
 # parsers, the features and HumanML3D. The rest of the suite is Python over these.
-AARCH64_TESTS ?= test_reference.py test_invariance.py test_search.py \
+AARCH64_TESTS ?= test_reference.py test_kernel_paths.py test_invariance.py test_search.py \
 	test_edges.py test_invalid.py test_errors.py test_bvh.py test_bvh_malformed.py \
 	test_deepmimic.py test_features.py test_humanml3d.py
 ARM := aarch64-unknown-linux-gnu
@@ -25,7 +25,7 @@ ARM := aarch64-unknown-linux-gnu
 WINDOWS_TARGET := x86_64-pc-windows-gnu
 WINE ?= wine
 
-.PHONY: help build-dev test test-rust test-rust-aarch64 lint fmt typecheck bench fuzz wheel \
+.PHONY: help build-dev test test-rust test-kernels test-rust-aarch64 lint fmt typecheck bench fuzz wheel \
 	wheel-aarch64 sdist test-wheel test-wheel-aarch64 test-sdist cross-windows test-windows
 
 help: ## list the verbs
@@ -39,6 +39,22 @@ test: ## the README's test command (after an install: make build-dev)
 
 test-rust: ## the Rust core's own tests
 	cargo test -p dirinv-core
+
+# The Python tests that run the fused yaw kernel; `make test` runs them on the auto path.
+KERNEL_TESTS := tests/test_reference.py tests/test_invariance.py tests/test_invalid.py \
+	tests/test_edges.py
+
+test-kernels: ## every fused-kernel path, bit for bit: core yaw tests, test_kernel_paths.py, KERNEL_TESTS per path
+	# The core's yaw tests run every path the host has, each in turn (release: the
+	# proptest and the 64 MiB outputs are slow unoptimised).
+	cargo test -p dirinv-core --release --lib yaw::
+	$(PYTHON) -m pytest -q tests/test_kernel_paths.py
+	for k in portable scalar; do
+		got=$$(DIRINV_KERNEL=$$k $(PYTHON) -c 'import dirinv._core as c; print(c._kernel())')
+		[ "$$got" = "$$k" ] || { echo "DIRINV_KERNEL=$$k ran the $$got path"; exit 1; }
+		echo "KERNEL_TESTS with DIRINV_KERNEL=$$k"
+		DIRINV_KERNEL=$$k $(PYTHON) -m pytest -q $(KERNEL_TESTS)
+	done
 
 lint: ## rustfmt check, clippy and rustdoc with warnings as errors, ruff check and ruff format --check
 	cargo fmt --all -- --check
