@@ -148,7 +148,8 @@ def up_index(up: str) -> Tuple[int, Tuple[int, int]]:
 
 def wrap(a: Any) -> np.ndarray:
     """Angles (radians) wrapped to (-pi, pi]: -pi becomes pi."""
-    return np.pi - np.mod(np.pi - np.asarray(a), 2.0 * np.pi)
+    res: np.ndarray = np.pi - np.mod(np.pi - np.asarray(a), 2.0 * np.pi)
+    return res
 
 
 def to_xyzw(q: np.ndarray, scalar_first: bool) -> np.ndarray:

@@ -59,7 +59,8 @@ def parse_direction(direction: Any) -> np.ndarray:
             key = key[1:]
         if key not in _AXES:
             raise ValueError(f"unknown direction {direction!r}")
-        return sign * np.array(_AXES[key]) + 0.0
+        res: np.ndarray = sign * np.array(_AXES[key]) + 0.0
+        return res
     v = np.asarray(direction, dtype=np.float64)
     if v.shape != (3,) or not np.all(np.isfinite(v)) or not np.any(v):
         raise ValueError(f"direction must be a finite non-zero 3-vector, got {direction!r}")
@@ -88,7 +89,8 @@ def _rotate_xyzw(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     u = q[..., :3]
     w = q[..., 3:4]
     t = 2.0 * np.cross(u, v)
-    return v + w * t + np.cross(u, t)
+    res: np.ndarray = v + w * t + np.cross(u, t)
+    return res
 
 
 def _hamilton(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -117,7 +119,8 @@ def heading(v: Any, up: str = "y") -> np.ndarray:
         angle = np.arctan2(-v[..., 2], v[..., 0])
     else:
         angle = np.arctan2(v[..., 1], v[..., 0])
-    return angle
+    res: np.ndarray = angle
+    return res
 
 
 def _horizontal_norm(v: np.ndarray, up: str) -> np.ndarray:
@@ -128,7 +131,8 @@ def _horizontal_norm(v: np.ndarray, up: str) -> np.ndarray:
 
 def _wrap(a: np.ndarray) -> np.ndarray:
     """Wrap angles to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+    res: np.ndarray = np.pi - np.mod(np.pi - a, 2.0 * np.pi)
+    return res
 
 
 def yaw_angle(

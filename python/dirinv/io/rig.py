@@ -78,7 +78,8 @@ def _unit(v: np.ndarray) -> Optional[np.ndarray]:
     n = float(np.linalg.norm(v))
     if not np.isfinite(n) or n < 1e-9:
         return None
-    return v / n
+    unit: np.ndarray = v / n
+    return unit
 
 
 def _clean(v: np.ndarray) -> Vector3:

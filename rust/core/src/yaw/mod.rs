@@ -26,6 +26,7 @@ mod kernel;
 mod lanes;
 mod rows;
 mod scalar;
+#[cfg(target_arch = "x86_64")]
 mod simd;
 #[cfg(target_arch = "x86_64")]
 mod stage;
