@@ -5,7 +5,7 @@
 #
 # makes ROOT/sysroot (Debian's arm64 python3.11 and the libraries it needs, extracted with
 # dpkg -x, nothing installed into the system), ROOT/site (PyPI's aarch64 wheels of the test
-# dependencies, installed by this machine's pip with --platform), and ROOT/bin/python, a
+# dependencies and the peer BVH parsers, installed by this machine's pip with --platform), and ROOT/bin/python, a
 # wrapper that runs the emulated interpreter. The wrapper names itself as argv[0], so
 # sys.executable is the wrapper and worker processes (multiprocessing's spawn) are emulated
 # too. Set PYTHONPATH to ROOT/site and install a wheel there with ROOT/bin/pip-install.
@@ -47,6 +47,7 @@ exec "$(command -v python3)" -m pip install --quiet --disable-pip-version-check 
     --implementation cp --abi $abi --only-binary=:all: "\$@"
 WRAPPER
 chmod +x "$root/bin/pip-install"
-"$root/bin/pip-install" "numpy>=1.23" "scipy>=1.9" "pytest>=7" "hypothesis>=6"
+# pybvh and bvhio are the peer parsers test_bvh.py compares dirinv against.
+"$root/bin/pip-install" "numpy>=1.23" "scipy>=1.9" "pytest>=7" "hypothesis>=6" "pybvh>=0.9" "bvhio>=1.5"
 PYTHONPATH="$root/site" "$root/bin/python" -c \
     'import platform, sys, numpy; print("emulated", platform.machine(), "CPython", sys.version.split()[0], "NumPy", numpy.__version__)'
