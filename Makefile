@@ -217,5 +217,7 @@ test-windows: ## the Rust core's tests cross-built for Windows and run under Win
 	# Wine 8.0 (Debian bookworm) has no bcryptprimitives.dll, which every Rust .exe imports.
 	x86_64-w64-mingw32-gcc -O2 -shared -o "$$prefix/drive_c/windows/system32/bcryptprimitives.dll" \
 		rust/wine/bcryptprimitives.c -ladvapi32
+	# Optimised, with debug assertions kept: unoptimised, the yaw tests took 260 s under Wine.
 	CARGO_TARGET_X86_64_PC_WINDOWS_GNU_RUNNER="timeout 900 $(WINE)" \
+	CARGO_PROFILE_DEV_OPT_LEVEL=3 CARGO_PROFILE_DEV_DEBUG=0 \
 		cargo test --locked -p dirinv-core --target $(WINDOWS_TARGET)
