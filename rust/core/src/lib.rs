@@ -9,6 +9,7 @@ pub mod bvh;
 pub mod crc;
 pub mod deepmimic;
 pub mod error;
+pub mod fk;
 pub mod humanml3d;
 pub mod interrupt;
 mod number;

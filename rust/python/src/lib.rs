@@ -15,6 +15,7 @@ use pyo3::prelude::*;
 mod bvh;
 mod crc;
 mod deepmimic;
+mod fk;
 mod humanml3d;
 mod interrupt;
 mod search;
@@ -146,6 +147,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     yaw::register(m)?;
     bvh::register(m)?;
     deepmimic::register(m)?;
+    fk::register(m)?;
     search::register(m)?;
     humanml3d::register(m)?;
     crc::register(m)?;

@@ -15,7 +15,7 @@ use crate::interrupt::{chunked, shift_rows};
 use crate::{dtype_error, in_pool, parse_on_invalid, parse_up, CoreError, OverlapError};
 
 /// `a` as a C-contiguous array of `T` (any shape: the kernels read it flat).
-fn array<'a, 'py, T: Element>(
+pub(crate) fn array<'a, 'py, T: Element>(
     a: &'a Bound<'py, PyAny>,
     name: &str,
 ) -> PyResult<&'a Bound<'py, PyArrayDyn<T>>> {
@@ -41,7 +41,9 @@ fn overlap(a: (usize, usize), b: (usize, usize)) -> bool {
 }
 
 /// `OverlapError` if two outputs overlap in memory (the call writes nothing then).
-fn outputs_apart<T: Element>(outs: &[(&str, &Bound<'_, PyArrayDyn<T>>)]) -> PyResult<()> {
+pub(crate) fn outputs_apart<T: Element>(
+    outs: &[(&str, &Bound<'_, PyArrayDyn<T>>)],
+) -> PyResult<()> {
     for (i, &(name, o)) in outs.iter().enumerate() {
         for &(other, p) in &outs[i + 1..] {
             if overlap(span(o), span(p)) {
@@ -59,13 +61,13 @@ fn outputs_apart<T: Element>(outs: &[(&str, &Bound<'_, PyArrayDyn<T>>)]) -> PyRe
 
 /// An input of a batch call: borrowed, or copied when it overlaps an output (`out=` an
 /// input, in place), so the kernel reads what the input held before the call.
-enum Input<'py, T: Element> {
+pub(crate) enum Input<'py, T: Element> {
     Borrowed(PyReadonlyArrayDyn<'py, T>),
     Copied(Vec<T>),
 }
 
 impl<T: Element> Input<'_, T> {
-    fn as_slice(&self) -> PyResult<&[T]> {
+    pub(crate) fn as_slice(&self) -> PyResult<&[T]> {
         match self {
             Input::Borrowed(a) => Ok(a.as_slice()?),
             Input::Copied(v) => Ok(v),
@@ -75,7 +77,7 @@ impl<T: Element> Input<'_, T> {
 
 /// Borrows the input `a` for reading, or copies it (and lets it go) if it overlaps one of
 /// `outs`, which the call then borrows for writing.
-fn input<'py, T: Element + Copy>(
+pub(crate) fn input<'py, T: Element + Copy>(
     a: &Bound<'py, PyArrayDyn<T>>,
     name: &str,
     outs: &[&Bound<'py, PyArrayDyn<T>>],
@@ -91,7 +93,7 @@ fn input<'py, T: Element + Copy>(
 /// Borrows `a` for reading. rust-numpy's `extract` panics when the array is already
 /// borrowed for writing (an input in use by a concurrent call writing into it with the GIL
 /// released); this is a `ValueError` instead.
-fn read<'py, T: Element>(
+pub(crate) fn read<'py, T: Element>(
     a: &Bound<'py, PyArrayDyn<T>>,
     name: &str,
 ) -> PyResult<PyReadonlyArrayDyn<'py, T>> {
@@ -99,7 +101,7 @@ fn read<'py, T: Element>(
 }
 
 /// Borrows `a` for writing; an error (not a panic) if it is read-only or in use.
-fn write<'py, T: Element>(
+pub(crate) fn write<'py, T: Element>(
     a: &Bound<'py, PyArrayDyn<T>>,
     name: &str,
 ) -> PyResult<PyReadwriteArrayDyn<'py, T>> {
@@ -126,6 +128,7 @@ macro_rules! with_float {
         }
     }};
 }
+pub(crate) use with_float;
 
 fn conventions(up: &str, scalar_first: bool, on_invalid: &str) -> PyResult<Conventions> {
     Ok(Conventions {
@@ -138,7 +141,7 @@ fn conventions(up: &str, scalar_first: bool, on_invalid: &str) -> PyResult<Conve
 /// The number of frames if every buffer holds whole frames of its stride (`(len, stride)`
 /// pairs), else `None` (the core is then called once, on everything, to report the shape
 /// error).
-fn frames_of(bufs: &[(usize, usize)]) -> Option<usize> {
+pub(crate) fn frames_of(bufs: &[(usize, usize)]) -> Option<usize> {
     let (len0, stride0) = *bufs.first()?;
     let frames = len0 / stride0.max(1);
     bufs.iter()

@@ -1,0 +1,401 @@
+//! Forward kinematics of a kinematic tree: global joint rotations and positions from the
+//! local ones, one pass per frame.
+//!
+//! Conventions (those of `dirinv.Motion`): `J` joints, joint 0 the root (parent -1), every
+//! other joint's parent before it (`parents[j] < j`). Quaternions are (x, y, z, w) rows;
+//! each local one is normalised as it is read (a zero-norm or non-finite row is an error,
+//! or with [`OnInvalid::Nan`] a NaN rotation that makes everything depending on it NaN).
+//! Joint `j`'s global rotation is `G[j] = G[parents[j]] * L[j]` (`G[0] = L[0]`) and its
+//! position `P[j] = P[parents[j]] + G[parents[j]](offset[j])` (`P[0]` = the root position),
+//! where `offset[j]` is the skeleton's rest offset, or the frame's own `local_pos[j]` when
+//! the motion animates joint translations. Buffers are flat and frame-major: `local_quat`
+//! and `out_quat` hold `4 J` values a frame, `root_pos` 3, `local_pos` and `out_pos` `3 J`.
+
+use crate::error::{Error, Result, RowProblem};
+use crate::par::{for_row_chunks, for_row_chunks2};
+use crate::real::Real;
+use crate::yaw::{load, OnInvalid};
+
+/// A validated kinematic tree: the parent of every joint and the rest offsets.
+#[derive(Clone, Debug)]
+pub struct Skeleton<T> {
+    /// `parents[j] < j` for `j >= 1`; `parents[0]` is 0 (unused: the root has none).
+    parents: Vec<usize>,
+    /// Joint `j`'s translation in its parent's frame at rest.
+    offsets: Vec<[T; 3]>,
+}
+
+impl<T: Real> Skeleton<T> {
+    /// Checks `parents` (length `J`: `parents[0] == -1`, `0 <= parents[j] < j`) and
+    /// `offsets` (`3 J` finite values, joint `j`'s translation in its parent's frame).
+    ///
+    /// # Errors
+    /// [`Error::Invalid`] for no joint, a root that has a parent, or a parent out of range or
+    /// not before its child (the message names the entry); [`Error::Shape`] for `offsets` of
+    /// the wrong length; [`Error::BadRow`] (`"offsets"`, the joint) for a non-finite offset.
+    pub fn new(parents: &[i64], offsets: &[T]) -> Result<Self> {
+        let joints = parents.len();
+        if joints == 0 {
+            return Err(Error::Invalid(
+                "a skeleton needs at least one joint (the root)".into(),
+            ));
+        }
+        if parents[0] != -1 {
+            return Err(Error::Invalid(format!(
+                "`parents[0]` = {}: joint 0 is the root, whose parent must be -1",
+                parents[0]
+            )));
+        }
+        let mut checked = Vec::with_capacity(joints);
+        checked.push(0);
+        for (j, &p) in parents.iter().enumerate().skip(1) {
+            match usize::try_from(p) {
+                Ok(p) if p < j => checked.push(p),
+                _ => {
+                    return Err(Error::Invalid(format!(
+                        "`parents[{j}]` = {p}: every joint's parent must come before it \
+                         (0 <= parents[j] < j, the root first)"
+                    )))
+                }
+            }
+        }
+        if offsets.len() != 3 * joints {
+            return Err(Error::Shape(format!(
+                "`offsets` holds {} values where {} (3 per joint) were expected",
+                offsets.len(),
+                3 * joints
+            )));
+        }
+        let offsets: Vec<[T; 3]> = offsets
+            .chunks_exact(3)
+            .map(|o| [o[0], o[1], o[2]])
+            .collect();
+        if let Some(j) = offsets.iter().position(|o| !T::none_special(o)) {
+            return Err(Error::BadRow {
+                arg: "offsets",
+                row: j,
+                problem: RowProblem::NonFinite,
+            });
+        }
+        Ok(Skeleton {
+            parents: checked,
+            offsets,
+        })
+    }
+
+    /// The number of joints, `J`.
+    #[inline]
+    #[must_use]
+    pub fn num_joints(&self) -> usize {
+        self.parents.len()
+    }
+
+    /// The number of frames of a buffer of `per_joint` values per joint and frame, or a
+    /// shape error naming `what`.
+    fn frames(&self, what: &str, len: usize, per_joint: usize) -> Result<usize> {
+        let stride = per_joint * self.num_joints();
+        if len % stride == 0 {
+            Ok(len / stride)
+        } else {
+            Err(Error::Shape(format!(
+                "`{what}` holds {len} values, not a whole number of frames of {stride} \
+                 ({} joints)",
+                self.num_joints()
+            )))
+        }
+    }
+
+    /// Global rotations of one frame into `g` from its local quaternion rows `lq`; `false`
+    /// at a bad row (under [`OnInvalid::Raise`]).
+    #[inline(always)]
+    fn rotations(&self, lq: &[T], g: &mut [T::Quat], nan: bool) -> bool {
+        for (j, (row, &p)) in lq.chunks_exact(4).zip(&self.parents).enumerate() {
+            let q = match load::<T>(row, false) {
+                Ok(q) => q,
+                Err(_) if nan => nan_quat::<T>(),
+                Err(_) => return false,
+            };
+            g[j] = if j == 0 { q } else { g[p] * q };
+        }
+        true
+    }
+
+    /// Normalised global rotations of one frame read from its rows `gq`; `false` at a bad
+    /// row (under [`OnInvalid::Raise`]).
+    #[inline(always)]
+    fn read_rotations(gq: &[T], g: &mut [T::Quat], nan: bool) -> bool {
+        for (row, slot) in gq.chunks_exact(4).zip(g.iter_mut()) {
+            *slot = match load::<T>(row, false) {
+                Ok(q) => q,
+                Err(_) if nan => nan_quat::<T>(),
+                Err(_) => return false,
+            };
+        }
+        true
+    }
+
+    /// Positions of one frame into `out` (`3 J`) from its global rotations `g`, its root
+    /// position and its per-joint translations (`None`: the rest offsets); `false` at a
+    /// non-finite input (under [`OnInvalid::Raise`]; with NaN, it gives NaN positions).
+    #[inline(always)]
+    fn positions(
+        &self,
+        g: &[T::Quat],
+        root: &[T],
+        local_pos: Option<&[T]>,
+        nan: bool,
+        out: &mut [T],
+    ) -> bool {
+        let mut ok = T::none_special(root);
+        if let Some(lp) = local_pos {
+            ok &= T::none_special(lp);
+        }
+        if !ok && !nan {
+            return false;
+        }
+        out[..3].copy_from_slice(&root[..3]);
+        for j in 1..self.num_joints() {
+            let p = self.parents[j];
+            let off = match local_pos {
+                Some(lp) => [lp[3 * j], lp[3 * j + 1], lp[3 * j + 2]],
+                None => self.offsets[j],
+            };
+            let r = T::rotate(g[p], off);
+            for k in 0..3 {
+                out[3 * j + k] = out[3 * p + k] + r[k];
+            }
+        }
+        if !ok {
+            self.nan_bad_positions(root, local_pos, out);
+        }
+        true
+    }
+
+    /// Under [`OnInvalid::Nan`]: NaN for every position that depends on a non-finite root
+    /// position or joint translation (the joint's own and its descendants').
+    #[cold]
+    #[inline(never)]
+    fn nan_bad_positions(&self, root: &[T], local_pos: Option<&[T]>, out: &mut [T]) {
+        let nan = T::from_f64(f64::NAN);
+        let mut bad = vec![false; self.num_joints()];
+        bad[0] = !T::none_special(root);
+        for j in 0..self.num_joints() {
+            let own = local_pos.is_some_and(|lp| j > 0 && !T::none_special(&lp[3 * j..3 * j + 3]));
+            bad[j] = bad[j] || own || (j > 0 && bad[self.parents[j]]);
+            if bad[j] {
+                out[3 * j..3 * j + 3].fill(nan);
+            }
+        }
+    }
+
+    /// The error for frame `t`, which failed its check: its first bad local quaternion
+    /// (`quat_arg`), else its root position, else its first non-finite joint translation.
+    #[cold]
+    #[inline(never)]
+    fn frame_error(
+        &self,
+        quat_arg: &'static str,
+        quat: &[T],
+        root_pos: Option<&[T]>,
+        local_pos: Option<&[T]>,
+        t: usize,
+    ) -> Error {
+        let joints = self.num_joints();
+        let rows = &quat[4 * joints * t..4 * joints * (t + 1)];
+        for (j, row) in rows.chunks_exact(4).enumerate() {
+            if let Err(problem) = load::<T>(row, false) {
+                return Error::BadRow {
+                    arg: quat_arg,
+                    row: t * joints + j,
+                    problem,
+                };
+            }
+        }
+        let bad = |arg, row| Error::BadRow {
+            arg,
+            row,
+            problem: RowProblem::NonFinite,
+        };
+        if let Some(rp) = root_pos {
+            if !T::none_special(&rp[3 * t..3 * t + 3]) {
+                return bad("root_pos", t);
+            }
+        }
+        if let Some(lp) = local_pos {
+            let frame = &lp[3 * joints * t..3 * joints * (t + 1)];
+            if let Some(j) = frame.chunks_exact(3).position(|v| !T::none_special(v)) {
+                return bad("local_pos", t * joints + j);
+            }
+        }
+        bad(quat_arg, t * joints)
+    }
+}
+
+#[inline(always)]
+fn nan_quat<T: Real>() -> T::Quat {
+    let n = T::from_f64(f64::NAN);
+    T::quat(n, n, n, n)
+}
+
+#[inline(always)]
+fn identity<T: Real>() -> T::Quat {
+    T::quat(T::ZERO, T::ZERO, T::ZERO, T::ONE)
+}
+
+#[inline(always)]
+fn store<T: Real>(g: &[T::Quat], out: &mut [T]) {
+    for (q, row) in g.iter().zip(out.chunks_exact_mut(4)) {
+        row.copy_from_slice(&T::quat_parts(*q));
+    }
+}
+
+fn check_len(what: &str, got: usize, expected: usize) -> Result<()> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(Error::Shape(format!(
+            "`{what}` holds {got} values where {expected} were expected"
+        )))
+    }
+}
+
+/// Global joint rotations: `out_quat` (`4 J` a frame) from `local_quat` (`4 J` a frame),
+/// `G[j] = G[parents[j]] * L[j]` with every `L[j]` normalised; parallel over frames for
+/// large batches, the same result whatever the number of threads.
+///
+/// # Errors
+/// [`Error::Shape`] for buffers that do not hold the same whole number of frames;
+/// [`Error::BadRow`] (`"local_quat"`, flat row `t J + j`) for the first zero-norm or
+/// non-finite quaternion, unless `on_invalid` is [`OnInvalid::Nan`] (its joint and every
+/// descendant get NaN rotations in that frame).
+pub fn global_quat<T: Real>(
+    skeleton: &Skeleton<T>,
+    local_quat: &[T],
+    on_invalid: OnInvalid,
+    out_quat: &mut [T],
+) -> Result<()> {
+    let joints = skeleton.num_joints();
+    skeleton.frames("local_quat", local_quat.len(), 4)?;
+    check_len("out_quat", out_quat.len(), local_quat.len())?;
+    let nan = on_invalid.is_nan();
+    let stride = 4 * joints;
+    let bad = for_row_chunks(out_quat, stride, 8 * joints, |t0, chunk| {
+        let mut g = vec![identity::<T>(); joints];
+        for (i, oq) in chunk.chunks_exact_mut(stride).enumerate() {
+            let t = t0 + i;
+            if !skeleton.rotations(&local_quat[stride * t..stride * (t + 1)], &mut g, nan) {
+                return Some(t);
+            }
+            store::<T>(&g, oq);
+        }
+        None
+    });
+    match bad {
+        None => Ok(()),
+        Some(t) => Err(skeleton.frame_error("local_quat", local_quat, None, None, t)),
+    }
+}
+
+/// Forward kinematics in one pass per frame: the global rotations (`out_quat`, as
+/// [`global_quat`]) and positions (`out_pos`, `3 J` a frame) of every joint from the local
+/// rotations, the root positions (`root_pos`, 3 a frame) and the skeleton's offsets, or
+/// the per-frame joint translations `local_pos` (`3 J` a frame) when given.
+///
+/// # Errors
+/// [`Error::Shape`] for buffers that do not hold the same number of frames;
+/// [`Error::BadRow`] for the first frame with a zero-norm or non-finite local quaternion
+/// (`"local_quat"`, row `t J + j`), a non-finite root position (`"root_pos"`, row `t`) or
+/// joint translation (`"local_pos"`, row `t J + j`), in that order within a frame. Under
+/// [`OnInvalid::Nan`] these give NaN outputs instead: everything that depends on the bad
+/// row, in its frame.
+pub fn forward_kinematics<T: Real>(
+    skeleton: &Skeleton<T>,
+    local_quat: &[T],
+    root_pos: &[T],
+    local_pos: Option<&[T]>,
+    on_invalid: OnInvalid,
+    out_quat: &mut [T],
+    out_pos: &mut [T],
+) -> Result<()> {
+    let joints = skeleton.num_joints();
+    let frames = skeleton.frames("local_quat", local_quat.len(), 4)?;
+    check_len("root_pos", root_pos.len(), 3 * frames)?;
+    if let Some(lp) = local_pos {
+        check_len("local_pos", lp.len(), 3 * joints * frames)?;
+    }
+    check_len("out_quat", out_quat.len(), local_quat.len())?;
+    check_len("out_pos", out_pos.len(), 3 * joints * frames)?;
+    let nan = on_invalid.is_nan();
+    let (qs, ps) = (4 * joints, 3 * joints);
+    let work = 14 * joints;
+    let bad = for_row_chunks2(out_quat, qs, out_pos, ps, work, |t0, oq, op| {
+        let mut g = vec![identity::<T>(); joints];
+        let rows = oq.chunks_exact_mut(qs).zip(op.chunks_exact_mut(ps));
+        for (i, (oq, op)) in rows.enumerate() {
+            let t = t0 + i;
+            let lp = local_pos.map(|lp| &lp[ps * t..ps * (t + 1)]);
+            let root = &root_pos[3 * t..3 * t + 3];
+            if !(skeleton.rotations(&local_quat[qs * t..qs * (t + 1)], &mut g, nan)
+                && skeleton.positions(&g, root, lp, nan, op))
+            {
+                return Some(t);
+            }
+            store::<T>(&g, oq);
+        }
+        None
+    });
+    match bad {
+        None => Ok(()),
+        Some(t) => {
+            Err(skeleton.frame_error("local_quat", local_quat, Some(root_pos), local_pos, t))
+        }
+    }
+}
+
+/// Global joint positions (`out_pos`, `3 J` a frame) from global rotations already known
+/// (`global_quat`, `4 J` a frame, each normalised as it is read), the root positions and
+/// the offsets or `local_pos`, as in [`forward_kinematics`].
+///
+/// # Errors
+/// As [`forward_kinematics`], with `"global_quat"` for a bad quaternion row.
+pub fn global_positions<T: Real>(
+    skeleton: &Skeleton<T>,
+    global_quat: &[T],
+    root_pos: &[T],
+    local_pos: Option<&[T]>,
+    on_invalid: OnInvalid,
+    out_pos: &mut [T],
+) -> Result<()> {
+    let joints = skeleton.num_joints();
+    let frames = skeleton.frames("global_quat", global_quat.len(), 4)?;
+    check_len("root_pos", root_pos.len(), 3 * frames)?;
+    if let Some(lp) = local_pos {
+        check_len("local_pos", lp.len(), 3 * joints * frames)?;
+    }
+    check_len("out_pos", out_pos.len(), 3 * joints * frames)?;
+    let nan = on_invalid.is_nan();
+    let (qs, ps) = (4 * joints, 3 * joints);
+    let bad = for_row_chunks(out_pos, ps, 10 * joints, |t0, chunk| {
+        let mut g = vec![identity::<T>(); joints];
+        for (i, op) in chunk.chunks_exact_mut(ps).enumerate() {
+            let t = t0 + i;
+            let lp = local_pos.map(|lp| &lp[ps * t..ps * (t + 1)]);
+            let root = &root_pos[3 * t..3 * t + 3];
+            if !(Skeleton::<T>::read_rotations(&global_quat[qs * t..qs * (t + 1)], &mut g, nan)
+                && skeleton.positions(&g, root, lp, nan, op))
+            {
+                return Some(t);
+            }
+        }
+        None
+    });
+    match bad {
+        None => Ok(()),
+        Some(t) => {
+            Err(skeleton.frame_error("global_quat", global_quat, Some(root_pos), local_pos, t))
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests;
