@@ -23,7 +23,7 @@ PACKAGE = Path(dirinv.__file__).parent
 LAYERS = {
     0: ["_core", "_conventions", "_files", "_samples", "reference"],
     1: ["_batch", "rotations"],
-    2: ["_quat"],
+    2: ["_quat", "_kinematics"],
     3: ["motion"],
     4: ["search"],
     5: ["_direction"],

@@ -17,6 +17,7 @@ from . import _core
 from ._core import get_num_threads, set_num_threads
 from ._feature_set import Features
 from ._features import features
+from ._kinematics import ForwardKinematics, forward_kinematics
 from ._quat import multiply, rotate, up_in_root
 from ._reconstruct import Reconstruction, reconstruct
 from ._samples import sample_path, samples
@@ -70,6 +71,8 @@ __all__ = [
     "clearance_report",
     "ClearanceReport",
     "fibonacci_sphere",
+    "forward_kinematics",
+    "ForwardKinematics",
     "get_num_threads",
     "matrix_to_quat",
     "matrix_to_sixd",

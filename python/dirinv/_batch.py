@@ -21,6 +21,8 @@ from ._conventions import float_array
 
 Shape = Tuple[int, ...]
 _F32, _F64 = np.dtype(np.float32), np.dtype(np.float64)
+#: Inputs of the core whose rows are vectors (the others hold quaternions).
+_VECTOR_ARGS = ("vectors", "root_pos", "local_pos", "offsets")
 
 
 def floats(x: Any, name: str, last: int) -> np.ndarray:
@@ -99,7 +101,7 @@ def raise_row_error(exc: BaseException, shapes: Dict[str, Tuple[Shape, Shape]]) 
         text = f"{arg}{where} has zero norm"
     else:
         text = f"{arg}{where} is not finite (NaN or infinity)"
-    what = "finite vector" if arg == "vectors" else "finite, non-zero quaternion"
+    what = "finite vector" if arg in _VECTOR_ARGS else "finite, non-zero quaternion"
     raise ValueError(f"{text}; every row of `{arg}` must be a {what}.") from None
 
 

@@ -141,6 +141,38 @@ def rotate(
 ) -> None:
     """Rotates the ``k`` vectors of each frame by its (normalised) quaternion."""
 
+def global_quat(
+    parents: npt.NDArray[np.int64],
+    offsets: npt.NDArray[_Float],
+    local_quat: npt.NDArray[_Float],
+    out_quat: npt.NDArray[_Float],
+    on_invalid: str = "raise",
+) -> None:
+    """Global rotations of a kinematic tree: ``local_quat``/``out_quat`` hold 4 J values a frame."""
+
+def forward_kinematics(
+    parents: npt.NDArray[np.int64],
+    offsets: npt.NDArray[_Float],
+    local_quat: npt.NDArray[_Float],
+    root_pos: npt.NDArray[_Float],
+    local_pos: Optional[npt.NDArray[_Float]],
+    out_quat: npt.NDArray[_Float],
+    out_pos: npt.NDArray[_Float],
+    on_invalid: str = "raise",
+) -> None:
+    """Global rotations and positions in one pass per frame (``dirinv.forward_kinematics``)."""
+
+def global_positions(
+    parents: npt.NDArray[np.int64],
+    offsets: npt.NDArray[_Float],
+    global_quat: npt.NDArray[_Float],
+    root_pos: npt.NDArray[_Float],
+    local_pos: Optional[npt.NDArray[_Float]],
+    out_pos: npt.NDArray[_Float],
+    on_invalid: str = "raise",
+) -> None:
+    """Global positions from global rotations already computed (each row normalised)."""
+
 def to_invariant(
     quat: npt.NDArray[_Float],
     vectors: npt.NDArray[_Float],

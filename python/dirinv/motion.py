@@ -20,7 +20,7 @@ import numpy as np
 from ._batch import floats
 from ._conventions import Vector3, float_array, parse_direction, parse_flag, parse_up
 from ._files import atomic_savez, open_npz
-from ._quat import multiply, rotate
+from . import _kinematics
 
 PathLike = Union[str, "Path"]
 
@@ -197,28 +197,47 @@ class Motion:
 
     # ------------------------------------------------------------------ kinematics
     def global_quat(self) -> np.ndarray:
-        """Global joint rotations by forward kinematics, (T, J, 4), (x, y, z, w)."""
-        T, J = self.num_frames, self.num_joints
-        out = np.empty((T, J, 4), dtype=self.local_quat.dtype)
-        out[:, 0] = multiply(self.local_quat[:, 0], [0.0, 0.0, 0.0, 1.0]).astype(out.dtype)
-        for j in range(1, J):
-            out[:, j] = multiply(out[:, self.parents[j]], self.local_quat[:, j])
-        return out
+        """Global joint rotations by forward kinematics, (T, J, 4), (x, y, z, w), in the dtype
+        of ``local_quat``: one pass per frame in the core (:func:`dirinv.forward_kinematics`)."""
+        return _kinematics.global_quat(self.local_quat, self.parents, self.offsets)
 
     def global_positions(self, global_quat: Optional[np.ndarray] = None) -> np.ndarray:
         """Global joint positions by forward kinematics, (T, J, 3), in the file's units.
 
-        ``global_quat`` may be passed to reuse an earlier :meth:`global_quat` result.
+        ``global_quat`` may be passed to reuse an earlier :meth:`global_quat` result (its rows
+        are normalised as they are read); without it the rotations and positions come from one
+        pass per frame in the core (:func:`dirinv.forward_kinematics`). float32 only when
+        ``root_pos`` and the rotations are.
         """
-        gq = self.global_quat() if global_quat is None else global_quat
-        T, J = self.num_frames, self.num_joints
-        pos = np.empty((T, J, 3), dtype=np.result_type(self.root_pos.dtype, gq.dtype))
-        pos[:, 0] = self.root_pos
-        for j in range(1, J):
-            p = self.parents[j]
-            off = self.offsets[j] if self.local_pos is None else self.local_pos[:, j]
-            pos[:, j] = pos[:, p] + rotate(gq[:, p], off)
-        return pos
+        if global_quat is not None:
+            return _kinematics.global_positions(
+                global_quat, self.parents, self.offsets, self.root_pos, self.local_pos
+            )
+        return self.forward_kinematics().global_positions
+
+    def forward_kinematics(self) -> _kinematics.ForwardKinematics:
+        """:meth:`global_quat` and :meth:`global_positions` from one pass per frame in the core.
+
+        Returns
+        -------
+        ForwardKinematics
+            ``(global_quat (T, J, 4), global_positions (T, J, 3))``, a named tuple, both in
+            the dtype of :meth:`global_positions` (float32 only when ``root_pos`` and
+            ``local_quat`` are).
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from dirinv import Motion
+        >>> m = Motion(["root", "head"], [-1, 0], [[0, 0, 0], [0, 1, 0]], 1 / 30, "y",
+        ...            np.zeros((2, 3)), np.tile([0.0, 0, 0, 1], (2, 2, 1)))
+        >>> gq, pos = m.forward_kinematics()
+        >>> gq.shape, pos[1, 1].tolist()
+        ((2, 2, 4), [0.0, 1.0, 0.0])
+        """
+        return _kinematics.forward_kinematics(
+            self.local_quat, self.parents, self.offsets, self.root_pos, local_pos=self.local_pos
+        )
 
     def rest_positions(self) -> np.ndarray:
         """Joint positions in the rest pose, (J, 3): every rotation the identity, the root at

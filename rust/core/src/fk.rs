@@ -105,68 +105,70 @@ impl<T: Real> Skeleton<T> {
         }
     }
 
-    /// Global rotations of one frame into `g` from its local quaternion rows `lq`; `false`
-    /// at a bad row (under [`OnInvalid::Raise`]).
+    /// One frame in one pass over its joints: the global rotations into `g` (and, with
+    /// `COMPOSE`, into `oq`, composed from the local rows `quat`; without, `quat` holds the
+    /// global rows themselves) and, with `POS`, the positions into `p` and `op` from the
+    /// root position and the offsets or the frame's `local_pos`. `false` at a bad row under
+    /// [`OnInvalid::Raise`] (`nan == false`); with `nan`, bad rows give NaN outputs.
     #[inline(always)]
-    fn rotations(&self, lq: &[T], g: &mut [T::Quat], nan: bool) -> bool {
-        for (j, (row, &p)) in lq.chunks_exact(4).zip(&self.parents).enumerate() {
-            let q = match load::<T>(row, false) {
-                Ok(q) => q,
-                Err(_) if nan => nan_quat::<T>(),
-                Err(_) => return false,
-            };
-            g[j] = if j == 0 { q } else { g[p] * q };
-        }
-        true
-    }
-
-    /// Normalised global rotations of one frame read from its rows `gq`; `false` at a bad
-    /// row (under [`OnInvalid::Raise`]).
-    #[inline(always)]
-    fn read_rotations(gq: &[T], g: &mut [T::Quat], nan: bool) -> bool {
-        for (row, slot) in gq.chunks_exact(4).zip(g.iter_mut()) {
-            *slot = match load::<T>(row, false) {
-                Ok(q) => q,
-                Err(_) if nan => nan_quat::<T>(),
-                Err(_) => return false,
-            };
-        }
-        true
-    }
-
-    /// Positions of one frame into `out` (`3 J`) from its global rotations `g`, its root
-    /// position and its per-joint translations (`None`: the rest offsets); `false` at a
-    /// non-finite input (under [`OnInvalid::Raise`]; with NaN, it gives NaN positions).
-    #[inline(always)]
-    fn positions(
+    #[allow(clippy::too_many_arguments)]
+    fn frame<const COMPOSE: bool, const POS: bool>(
         &self,
-        g: &[T::Quat],
+        quat: &[T],
         root: &[T],
         local_pos: Option<&[T]>,
         nan: bool,
-        out: &mut [T],
+        g: &mut [T::Quat],
+        p: &mut [[T; 3]],
+        oq: &mut [T],
+        op: &mut [T],
     ) -> bool {
-        let mut ok = T::none_special(root);
-        if let Some(lp) = local_pos {
-            ok &= T::none_special(lp);
+        let joints = self.num_joints();
+        let mut ok = true;
+        if POS {
+            ok = T::none_special(&root[..3]);
+            if let Some(lp) = local_pos {
+                ok &= T::none_special(&lp[..3 * joints]);
+            }
+            if !ok && !nan {
+                return false;
+            }
         }
-        if !ok && !nan {
-            return false;
-        }
-        out[..3].copy_from_slice(&root[..3]);
-        for j in 1..self.num_joints() {
-            let p = self.parents[j];
-            let off = match local_pos {
-                Some(lp) => [lp[3 * j], lp[3 * j + 1], lp[3 * j + 2]],
-                None => self.offsets[j],
+        for j in 0..joints {
+            let q = match load::<T>(&quat[4 * j..4 * j + 4], false) {
+                Ok(q) => q,
+                Err(_) if nan => nan_quat::<T>(),
+                Err(_) => return false,
             };
-            let r = T::rotate(g[p], off);
-            for k in 0..3 {
-                out[3 * j + k] = out[3 * p + k] + r[k];
+            if j == 0 {
+                g[0] = q;
+                if POS {
+                    let r = [root[0], root[1], root[2]];
+                    p[0] = r;
+                    op[..3].copy_from_slice(&r);
+                }
+            } else {
+                let par = self.parents[j];
+                let gp = g[par];
+                g[j] = if COMPOSE { gp * q } else { q };
+                if POS {
+                    let off = match local_pos {
+                        Some(lp) => [lp[3 * j], lp[3 * j + 1], lp[3 * j + 2]],
+                        None => self.offsets[j],
+                    };
+                    let r = T::rotate(gp, off);
+                    let pp = p[par];
+                    let pj = [pp[0] + r[0], pp[1] + r[1], pp[2] + r[2]];
+                    p[j] = pj;
+                    op[3 * j..3 * j + 3].copy_from_slice(&pj);
+                }
+            }
+            if COMPOSE {
+                oq[4 * j..4 * j + 4].copy_from_slice(&T::quat_parts(g[j]));
             }
         }
         if !ok {
-            self.nan_bad_positions(root, local_pos, out);
+            self.nan_bad_positions(root, local_pos, op);
         }
         true
     }
@@ -242,11 +244,9 @@ fn identity<T: Real>() -> T::Quat {
     T::quat(T::ZERO, T::ZERO, T::ZERO, T::ONE)
 }
 
-#[inline(always)]
-fn store<T: Real>(g: &[T::Quat], out: &mut [T]) {
-    for (q, row) in g.iter().zip(out.chunks_exact_mut(4)) {
-        row.copy_from_slice(&T::quat_parts(*q));
-    }
+/// Per-chunk scratch of a kernel: the global rotations and positions of one frame.
+fn scratch<T: Real>(joints: usize) -> (Vec<T::Quat>, Vec<[T; 3]>) {
+    (vec![identity::<T>(); joints], vec![[T::ZERO; 3]; joints])
 }
 
 fn check_len(what: &str, got: usize, expected: usize) -> Result<()> {
@@ -280,13 +280,13 @@ pub fn global_quat<T: Real>(
     let nan = on_invalid.is_nan();
     let stride = 4 * joints;
     let bad = for_row_chunks(out_quat, stride, 8 * joints, |t0, chunk| {
-        let mut g = vec![identity::<T>(); joints];
+        let (mut g, mut p) = scratch::<T>(joints);
         for (i, oq) in chunk.chunks_exact_mut(stride).enumerate() {
             let t = t0 + i;
-            if !skeleton.rotations(&local_quat[stride * t..stride * (t + 1)], &mut g, nan) {
+            let lq = &local_quat[stride * t..stride * (t + 1)];
+            if !skeleton.frame::<true, false>(lq, &[], None, nan, &mut g, &mut p, oq, &mut []) {
                 return Some(t);
             }
-            store::<T>(&g, oq);
         }
         None
     });
@@ -329,18 +329,18 @@ pub fn forward_kinematics<T: Real>(
     let (qs, ps) = (4 * joints, 3 * joints);
     let work = 14 * joints;
     let bad = for_row_chunks2(out_quat, qs, out_pos, ps, work, |t0, oq, op| {
-        let mut g = vec![identity::<T>(); joints];
+        let (mut g, mut p) = scratch::<T>(joints);
         let rows = oq.chunks_exact_mut(qs).zip(op.chunks_exact_mut(ps));
         for (i, (oq, op)) in rows.enumerate() {
             let t = t0 + i;
             let lp = local_pos.map(|lp| &lp[ps * t..ps * (t + 1)]);
-            let root = &root_pos[3 * t..3 * t + 3];
-            if !(skeleton.rotations(&local_quat[qs * t..qs * (t + 1)], &mut g, nan)
-                && skeleton.positions(&g, root, lp, nan, op))
-            {
+            let (lq, root) = (
+                &local_quat[qs * t..qs * (t + 1)],
+                &root_pos[3 * t..3 * t + 3],
+            );
+            if !skeleton.frame::<true, true>(lq, root, lp, nan, &mut g, &mut p, oq, op) {
                 return Some(t);
             }
-            store::<T>(&g, oq);
         }
         None
     });
@@ -376,14 +376,15 @@ pub fn global_positions<T: Real>(
     let nan = on_invalid.is_nan();
     let (qs, ps) = (4 * joints, 3 * joints);
     let bad = for_row_chunks(out_pos, ps, 10 * joints, |t0, chunk| {
-        let mut g = vec![identity::<T>(); joints];
+        let (mut g, mut p) = scratch::<T>(joints);
         for (i, op) in chunk.chunks_exact_mut(ps).enumerate() {
             let t = t0 + i;
             let lp = local_pos.map(|lp| &lp[ps * t..ps * (t + 1)]);
-            let root = &root_pos[3 * t..3 * t + 3];
-            if !(Skeleton::<T>::read_rotations(&global_quat[qs * t..qs * (t + 1)], &mut g, nan)
-                && skeleton.positions(&g, root, lp, nan, op))
-            {
+            let (gq, root) = (
+                &global_quat[qs * t..qs * (t + 1)],
+                &root_pos[3 * t..3 * t + 3],
+            );
+            if !skeleton.frame::<false, true>(gq, root, lp, nan, &mut g, &mut p, &mut [], op) {
                 return Some(t);
             }
         }
