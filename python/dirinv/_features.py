@@ -28,6 +28,7 @@ from ._conventions import (
 )
 from ._direction import parse_direction_spec, resolve_direction
 from ._feature_set import NAMES, Features, encode_rotations, parse_kind, parse_rotation
+from ._kinematics import forward_kinematics
 from ._quat import multiply, rotate, rotation_about_up
 from ._yaw import clearance as _clearance
 from ._yaw import yaw_angle
@@ -233,14 +234,16 @@ def features(
     ui, hi = up_index(up)
     dt = float(motion.frame_time)
 
-    m64 = dataclasses.replace(
-        motion,
-        root_pos=np.asarray(motion.root_pos, dtype=np.float64),
-        local_quat=np.asarray(motion.local_quat, dtype=np.float64),
+    # One pass per frame over the joints in the core, in float64 (no Motion rebuilt).
+    root_pos = np.asarray(motion.root_pos, dtype=np.float64)
+    local_pos = None if motion.local_pos is None else np.asarray(motion.local_pos, np.float64)
+    gq, pos = forward_kinematics(
+        np.asarray(motion.local_quat, dtype=np.float64),
+        motion.parents,
+        motion.offsets,
+        root_pos,
+        local_pos=local_pos,
     )
-    gq = m64.global_quat()
-    pos = m64.global_positions(gq)
-    root_pos = m64.root_pos
     root_q = gq[:, 0]
     rel = pos - root_pos[:, None]
     vel = np.diff(pos, axis=0) / dt
