@@ -28,6 +28,7 @@ __all__ = [
     "rotate",
     "multiply",
     "to_invariant",
+    "forward_kinematics",
     "up_in_root",
     "fibonacci_sphere",
     "grid_direction",
@@ -282,3 +283,41 @@ def hull_direction(
     r = normals[f] / np.linalg.norm(normals[f])
     m, t, c = _worst(p, r)
     return r, m, t, c
+
+
+def forward_kinematics(
+    local_quat: Any, parents: Any, offsets: Any, root_pos: Any, *, local_pos: Any = None
+) -> Tuple[np.ndarray, np.ndarray]:
+    """Global joint rotations and positions, joint by joint down the tree.
+
+    ``Q[j] = Q[parents[j]] * L[j]`` with ``L[j]`` normalised (``Q[0] = L[0]``), and
+    ``P[j] = P[parents[j]] + Q[parents[j]](offsets[j])`` (``P[0] = root_pos``), with
+    ``local_pos[:, j]`` in place of ``offsets[j]`` when given. Shapes: ``local_quat`` (T, J, 4)
+    (x, y, z, w), ``parents`` (J,) with ``parents[0] == -1`` and ``parents[j] < j``,
+    ``offsets`` (J, 3), ``root_pos`` (T, 3), ``local_pos`` (T, J, 3). Returns
+    ``(Q (T, J, 4), P (T, J, 3))`` in float64.
+
+    >>> import numpy as np
+    >>> z90 = [0.0, 0.0, np.sin(np.pi / 4), np.cos(np.pi / 4)]
+    >>> q, p = forward_kinematics([[z90, [0, 0, 0, 1.0]]], [-1, 0], [[0, 0, 0], [1, 0, 0]],
+    ...                           [[0.0, 0, 0]])
+    >>> np.round(p[0, 1], 12).tolist()
+    [0.0, 1.0, 0.0]
+    """
+    lq = np.asarray(local_quat, dtype=np.float64)
+    lq = lq / np.linalg.norm(lq, axis=-1, keepdims=True)
+    root = np.asarray(root_pos, dtype=np.float64)
+    T, J = lq.shape[:2]
+    q = np.empty((T, J, 4))
+    p = np.empty((T, J, 3))
+    q[:, 0] = lq[:, 0]
+    p[:, 0] = root
+    for j in range(1, J):
+        parent = int(parents[j])
+        q[:, j] = _hamilton(q[:, parent], lq[:, j])
+        if local_pos is None:
+            offset = np.broadcast_to(np.asarray(offsets, dtype=np.float64)[j], (T, 3))
+        else:
+            offset = np.asarray(local_pos, dtype=np.float64)[:, j]
+        p[:, j] = p[:, parent] + _rotate_xyzw(q[:, parent], offset)
+    return q, p
