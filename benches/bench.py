@@ -42,7 +42,8 @@ and ``--break`` in brackets):
    and tracemalloc: it should be the outputs plus a little.
 5. [targets] The speed targets (benches/targets.py), met or MISSED.
 6. The motion-direction search [search] (benches/bench_search.py), BVH parsing [bvh]
-   (benches/bench_bvh.py), dirinv.torch [torch] (benches/bench_torch.py, when torch is
+   (benches/bench_bvh.py), forward kinematics and features of a 31-joint rig [fk]
+   (benches/bench_fk.py), dirinv.torch [torch] (benches/bench_torch.py, when torch is
    importable), the HumanML3D features [humanml3d] (benches/bench_humanml3d.py) and the
    corpus job [corpus] (benches/bench_corpus.py: files/s, frames/s, MB/s of ``dirinv
    features`` with 1 and 2 workers and a Dask LocalCluster, against compute-only on one
@@ -617,6 +618,7 @@ def sections(quick: bool, notes: List[str]) -> List[Section]:
         ),
         module_section("search", "bench_search", "(b, c) motion-direction search", quick),
         module_section("bvh", "bench_bvh", "(d) BVH parsing", quick),
+        module_section("fk", "bench_fk", "forward kinematics and features, 31 joints", quick),
         module_section(
             "torch",
             "bench_torch",

@@ -10,7 +10,7 @@ quaternions are (x, y, z, w) and each local one is normalised. Joint ``j``'s glo
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple, Optional, Tuple
+from typing import Any, Dict, NamedTuple, Optional, Tuple
 
 import numpy as np
 
@@ -56,7 +56,7 @@ def _shaped(x: Any, name: str, shape: Tuple[Optional[int], ...], dtype: np.dtype
     return np.ascontiguousarray(a, dtype=dtype)
 
 
-def _rows(T: int, J: int) -> dict:
+def _rows(T: int, J: int) -> Dict[str, Tuple[Tuple[int, ...], Tuple[int, ...]]]:
     """How a core row error maps back to the caller's arrays."""
     return {
         "local_quat": ((T, J), (T, J)),

@@ -17,10 +17,10 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
+from . import _kinematics
 from ._batch import floats
 from ._conventions import Vector3, float_array, parse_direction, parse_flag, parse_up
 from ._files import atomic_savez, open_npz
-from . import _kinematics
 
 PathLike = Union[str, "Path"]
 
