@@ -47,3 +47,14 @@ impl std::error::Error for Error {}
 
 /// Result alias of the core.
 pub type Result<T> = core::result::Result<T, Error>;
+
+/// A [`Error::Shape`] unless the buffer `what` holds the `expected` number of values.
+pub(crate) fn check_len(what: &str, got: usize, expected: usize) -> Result<()> {
+    if got == expected {
+        Ok(())
+    } else {
+        Err(Error::Shape(format!(
+            "`{what}` holds {got} values where {expected} were expected"
+        )))
+    }
+}

@@ -11,7 +11,7 @@
 //! the motion animates joint translations. Buffers are flat and frame-major: `local_quat`
 //! and `out_quat` hold `4 J` values a frame, `root_pos` 3, `local_pos` and `out_pos` `3 J`.
 
-use crate::error::{Error, Result, RowProblem};
+use crate::error::{check_len, Error, Result, RowProblem};
 use crate::par::{for_row_chunks, for_row_chunks2};
 use crate::real::Real;
 use crate::yaw::{load, OnInvalid};
@@ -247,16 +247,6 @@ fn identity<T: Real>() -> T::Quat {
 /// Per-chunk scratch of a kernel: the global rotations and positions of one frame.
 fn scratch<T: Real>(joints: usize) -> (Vec<T::Quat>, Vec<[T; 3]>) {
     (vec![identity::<T>(); joints], vec![[T::ZERO; 3]; joints])
-}
-
-fn check_len(what: &str, got: usize, expected: usize) -> Result<()> {
-    if got == expected {
-        Ok(())
-    } else {
-        Err(Error::Shape(format!(
-            "`{what}` holds {got} values where {expected} were expected"
-        )))
-    }
 }
 
 /// Global joint rotations: `out_quat` (`4 J` a frame) from `local_quat` (`4 J` a frame),

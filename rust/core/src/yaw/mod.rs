@@ -36,22 +36,12 @@ pub use conventions::{Conventions, Direction, OnInvalid, Up};
 pub use kernel::{active_kernel, available_kernels, kernel, set_kernel, Kernel};
 pub(crate) use rows::load;
 
-use crate::error::{Error, Result};
+use crate::error::{check_len, Error, Result};
 use crate::par::for_row_chunks;
 use crate::real::Real;
 use fused::yaw_frames;
 use rows::{fill_nan, quat_error, rename, store};
 use scalar::{map_frames, map_quat_rows, yaw_cs, yaw_quat_of};
-
-fn check_len(what: &str, got: usize, expected: usize) -> Result<()> {
-    if got == expected {
-        Ok(())
-    } else {
-        Err(Error::Shape(format!(
-            "`{what}` holds {got} values where {expected} were expected"
-        )))
-    }
-}
 
 /// Checks the buffers of a per-frame vector kernel: whole quaternions, and `k` vectors per
 /// frame in `vecs` and in `out`. Returns their length, `3 k frames`.
