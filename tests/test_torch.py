@@ -423,6 +423,10 @@ def test_torch_compile():
     assert (g0 - w0).abs().max() < 1e-12 and (v0 - w1).abs().max() < 1e-12
 
 
+@pytest.mark.skipif(
+    not hasattr(torch.jit, "script"),
+    reason=f"torch {torch.__version__} has no torch.jit.script (TorchScript was removed)",
+)
 def test_pure_kernels_script():
     q = torch.from_numpy(random_quats(np.random.default_rng(15), (20,)))
     v = torch.randn(20, 2, 3, dtype=torch.float64)
