@@ -6,8 +6,10 @@
 //! and composes the quaternions with the same glam operations in the same order as the
 //! documented convention: per joint, the identity times one half-angle quaternion per
 //! rotation channel in the order listed, normalised when the joint has more than one
-//! channel. Its header (joints, channels, offsets) is the parser's: the frames are what a
-//! faster number scanner or frame walk would touch, and this is the test it must pass.
+//! channel; sines and cosines from `libm`, as the parser (the platform's C library differs
+//! between targets and between optimisation levels). Its header (joints, channels, offsets)
+//! is the parser's: the frames are what a faster number scanner or frame walk would touch,
+//! and this is the test it must pass.
 
 use std::path::{Path, PathBuf};
 
@@ -71,7 +73,7 @@ fn reference(text: &str, b: &Bvh) -> (Vec<f64>, Vec<f64>, Vec<f64>) {
                 col += 1;
                 match *ch {
                     Channel::Rotation(a) => {
-                        let (s, c) = (v * (core::f64::consts::PI / 360.0)).sin_cos();
+                        let (s, c) = libm::sincos(v * (core::f64::consts::PI / 360.0));
                         let mut r = [0.0, 0.0, 0.0, c];
                         r[usize::from(a)] = s;
                         q *= DQuat::from_array(r);

@@ -21,6 +21,15 @@ struct Plan {
 /// Degrees to half-angle radians.
 const HALF_DEG: f64 = core::f64::consts::PI / 360.0;
 
+/// The sine and cosine of a channel's half angle, from `libm` (musl's algorithms in Rust)
+/// rather than the platform's C library: the same bits on every target and CPU. With the
+/// platform's, an optimised Windows build fused `sin` and `cos` into mingw's `sincos` and
+/// its quaternions differed from Linux's (and from an unoptimised build) in the last bit.
+#[inline]
+fn half_angle_sin_cos(degrees: f64) -> (f64, f64) {
+    libm::sincos(degrees * HALF_DEG)
+}
+
 impl Plan {
     /// Writes one frame: `vals` (the numbers of the line) into the output rows.
     #[inline]
@@ -32,7 +41,7 @@ impl Plan {
                 let v = vals[c0 + k];
                 match *ch {
                     Channel::Rotation(a) => {
-                        let (s, c) = (v * HALF_DEG).sin_cos();
+                        let (s, c) = half_angle_sin_cos(v);
                         let r = match a {
                             0 => DQuat::from_xyzw(s, 0.0, 0.0, c),
                             1 => DQuat::from_xyzw(0.0, s, 0.0, c),
