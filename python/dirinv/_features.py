@@ -29,9 +29,9 @@ from ._conventions import (
 from ._direction import parse_direction_spec, resolve_direction
 from ._feature_set import NAMES, Features, encode_rotations, parse_kind, parse_rotation
 from ._kinematics import forward_kinematics
-from ._quat import multiply, rotate, rotation_about_up
+from ._quat import rotate, rotation_about_up
+from ._yaw import canonicalize, yaw_angle
 from ._yaw import clearance as _clearance
-from ._yaw import yaw_angle
 from .motion import Motion
 
 __all__ = ["features"]
@@ -234,40 +234,50 @@ def features(
     ui, hi = up_index(up)
     dt = float(motion.frame_time)
 
-    # One pass per frame over the joints in the core, in float64 (no Motion rebuilt).
+    # Everything in float64; per joint, only the core's FK (one pass per frame, no Motion
+    # rebuilt) and whole-array passes.
     root_pos = np.asarray(motion.root_pos, dtype=np.float64)
+    local_quat = np.asarray(motion.local_quat, dtype=np.float64)
     local_pos = None if motion.local_pos is None else np.asarray(motion.local_pos, np.float64)
-    gq, pos = forward_kinematics(
-        np.asarray(motion.local_quat, dtype=np.float64),
-        motion.parents,
-        motion.offsets,
-        root_pos,
-        local_pos=local_pos,
-    )
-    root_q = gq[:, 0]
-    rel = pos - root_pos[:, None]
-    vel = np.diff(pos, axis=0) / dt
     root_vel = np.diff(root_pos, axis=0) / dt
 
     arrays: Dict[str, NDArray[Any]] = {"root_height": root_pos[:, ui].copy()}
     if kind == "gf":
         clear = math.nan
         start_yaw = math.nan
-        arrays["joint_pos"] = rel
+        gq, pos = forward_kinematics(
+            local_quat, motion.parents, motion.offsets, root_pos, local_pos=local_pos
+        )
+        arrays["joint_pos"] = pos - root_pos[:, None]
         arrays["joint_rot"] = encode_rotations(gq, rotation)
         arrays["root_vel"] = root_vel
-        arrays["joint_vel"] = vel
+        arrays["joint_vel"] = np.diff(pos, axis=0) / dt
     else:
         assert d is not None
+        root_q = local_quat[:, 0]  # the root's global rotation is its local one
         theta = np.asarray(yaw_angle(root_q, d, up=up), dtype=np.float64).reshape(T)
         clear = float(np.min(_clearance(root_q, d, up=up)))
         start_yaw = float(theta[0])
-        g = rotation_about_up(theta, up)
-        arrays["joint_pos"] = rotate(g[:, None], rel)
-        arrays["joint_rot"] = encode_rotations(multiply(g[:, None], gq), rotation)
+        # FK is equivariant: with the root at the origin and turned by G_t (its rotation
+        # G_t g_t, canonicalize's), it gives G_t (P_tj - p_t) and G_t Q_tj directly.
+        local_g = local_quat.copy()
+        local_g[:, 0] = canonicalize(root_q, d, up=up)
+        gq, rel = forward_kinematics(
+            local_g, motion.parents, motion.offsets, np.zeros_like(root_pos), local_pos=local_pos
+        )
+        arrays["joint_pos"] = rel
+        arrays["joint_rot"] = encode_rotations(gq, rotation)
         arrays["yaw_rate"] = wrap(theta[:-1] - theta[1:]) / dt
-        arrays["root_planar_vel"] = rotate(g[:-1], root_vel)[:, list(hi)]
-        arrays["joint_vel"] = rotate(g[:-1, None], vel)
+        planar = rotate(rotation_about_up(theta[:-1], up), root_vel)  # G_t (p_t+1 - p_t) / dt
+        arrays["root_planar_vel"] = planar[:, list(hi)]
+        # G_t (P_t+1 - P_t) = G_t G_t+1^-1 rel_t+1 + G_t (p_t+1 - p_t) - rel_t, where
+        # G_t G_t+1^-1 = R_up(theta_t - theta_t+1).
+        turn = rotation_about_up(theta[:-1] - theta[1:], up)
+        vel = rotate(turn[:, None], rel[1:])
+        vel -= rel[:-1]
+        vel /= dt
+        vel += planar[:, None]
+        arrays["joint_vel"] = vel
 
     arrays = {k: np.ascontiguousarray(arrays[k], dtype=out_dtype) for k in NAMES[kind]}
     return Features(

@@ -6,15 +6,19 @@
 
 use super::block::{yaw_frames_chunk, Inputs};
 use super::conventions::{Conventions, DirT, Direction, Up};
-use super::kernel::{active_kernel, Kernel};
+use super::kernel::{active_kernel, small_calls_may_shortcut, Kernel};
 #[cfg(target_arch = "x86_64")]
 use super::lanes::fused_chunk;
 use super::rows::frame_error;
-use super::scalar::frames_scalar;
+use super::scalar::{frames_scalar, BLOCK};
 use super::stream::{stream_fence, STREAM_BYTES};
 use crate::error::Result;
 use crate::par::{for_row_chunks, for_row_chunks2};
 use crate::real::Real;
+
+/// Calls with fewer (frames x (vectors per frame + 1)) than this run the per-frame formulas
+/// on every path: two blocks' worth.
+pub(super) const SMALL_WORK: usize = 2 * BLOCK;
 
 /// Runs the kernel `path` (resolved: never [`Kernel::Auto`]) over all frames in parallel,
 /// conventions fixed at compile time.
@@ -33,7 +37,11 @@ fn yaw_frames_par<T: Real, const Z: bool, const SF: bool>(
     let work = 8 + 2 * stride;
     // `is_available` checks AVX2 again (a cached test), so no setting can run it without.
     let wide = path == Kernel::Avx2 && path.is_available();
-    let scalar = path == Kernel::Scalar;
+    // A small call (a few frames, few vectors) under `auto`: the per-frame formulas, bitwise
+    // equal to the block kernels (`tests_paths`), skip their setup (zeroed scratch blocks, lane
+    // bookkeeping), which costs more than the work itself at T = 1.
+    let small = (quat.len() / 4).saturating_mul(k + 1) < SMALL_WORK;
+    let scalar = path == Kernel::Scalar || (small && small_calls_may_shortcut());
     // Streaming pays where the kernel is memory-bound: every type on the fused AVX2 pass,
     // which streams from registers; f64 on the portable pass, whose extra trip through the
     // scratch costs f32, nearer its compute limit there, about as much as it saves

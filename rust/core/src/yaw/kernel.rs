@@ -135,6 +135,17 @@ pub fn active_kernel() -> Kernel {
     kernel().resolve()
 }
 
+/// Whether small calls may take the per-frame formulas instead of the resolved path: only
+/// under [`Kernel::Auto`], so a path forced by `DIRINV_KERNEL`, [`set_kernel`] or a test's
+/// `on_kernel` runs as asked at every size (and the tests compare it with the shortcut).
+pub(super) fn small_calls_may_shortcut() -> bool {
+    #[cfg(test)]
+    if OVERRIDE.with(core::cell::Cell::get).is_some() {
+        return false;
+    }
+    kernel() == Kernel::Auto
+}
+
 /// The paths that can run on this CPU (never [`Kernel::Auto`]), fastest first.
 #[must_use]
 pub fn available_kernels() -> Vec<Kernel> {

@@ -311,3 +311,42 @@ fn streamed_outputs_are_the_same_on_every_path() {
     check::<f64>(120_000, &[0, 1, 3]);
     check::<f32>(240_000, &[0, 2, 5]);
 }
+
+/// Under `auto`, a call with fewer than `SMALL_WORK` frames x (vectors + 1) takes the
+/// per-frame formulas; it must give the bits every forced path gives, at every size around
+/// the cut and with signed zeros, in both types (a forced path never takes the shortcut).
+#[test]
+fn small_calls_under_auto_match_every_forced_path() {
+    let conv = Conventions::new(Up::Z, false);
+    let d = Direction::new([0.3, -0.2, 0.9], Up::Z).unwrap();
+    let mut shortcuts = 0;
+    for k in [0, 1, 2, 5, 24, 70] {
+        for frames in 0..=70 {
+            let (quat, vecs) = zeros_inputs(frames, k, frames as u64);
+            shortcuts += usize::from(frames * (k + 1) < super::fused::SMALL_WORK);
+            let auto = fused_outcome(&quat, &vecs, k, &d, conv, 0);
+            let forced = on_every_path("small", || fused_outcome(&quat, &vecs, k, &d, conv, 0));
+            let what = format!("frames {frames} k {k}");
+            match (auto, forced) {
+                (Ok(a), Ok(b)) => {
+                    let (a, b): (Vec<_>, Vec<_>) = (
+                        a.iter().map(|x| bits(x)).collect(),
+                        b.iter().map(|x| bits(x)).collect(),
+                    );
+                    assert_eq!(a, b, "{what}");
+                }
+                (a, b) => assert_eq!(a.err(), b.err(), "{what}"),
+            }
+            let f32q: Vec<f32> = quat.iter().map(|&x| x as f32).collect();
+            let f32v: Vec<f32> = vecs.iter().map(|&x| x as f32).collect();
+            let auto = fused_outcome(&f32q, &f32v, k, &d, conv, 0).unwrap();
+            let forced = on_every_path("small", || fused_outcome(&f32q, &f32v, k, &d, conv, 0));
+            let b = forced.unwrap();
+            assert!(
+                auto.iter().zip(&b).all(|(x, y)| bits(x) == bits(y)),
+                "{what} f32"
+            );
+        }
+    }
+    assert!(shortcuts > 100, "{shortcuts}");
+}
