@@ -57,6 +57,27 @@ def crash_on_walk(path: Path) -> _jobs.FileResult:
     return _jobs.FileResult(frames=1)
 
 
+def crash_on_walk_while_crawl_runs(path: Path) -> _jobs.FileResult:
+    """Like :func:`crash_on_walk`, with the crawl file in flight on the other worker when
+    the walk's worker dies (both start together; the crawl takes longer)."""
+    name = Path(path).name
+    if "walk" in name:
+        time.sleep(0.5)
+        os._exit(7)
+    if "crawl" in name:
+        time.sleep(2.0)
+    return _jobs.FileResult(frames=1)
+
+
+def test_a_neighbour_in_flight_when_a_worker_dies_is_not_blamed(tmp_path):
+    """Both files are in flight at both breaks; run alone, only the walk kills its worker."""
+    names = ["humanoid3d_crawl.txt", "humanoid3d_walk.txt"]
+    paths = [tmp_path / n for n in names]
+    res = _jobs.run_job(_jobs.Job(crash_on_walk_while_crawl_runs), paths, workers=2)
+    assert [Path(r.path).name for r in res if r.error] == ["humanoid3d_walk.txt"]
+    assert [r.frames for r in res if not r.error] == [1]
+
+
 def test_outputs_are_the_same_bytes_for_one_and_two_workers(tmp_path, files_route):
     src = _corpus(tmp_path / "in")
     paths = cli.collect_paths([src])

@@ -327,7 +327,8 @@ class _Syncer:
 
 def _in_processes(job: Job, todo: Todo, workers: int, emit: Emit) -> None:
     """N spawned worker processes; a pool broken by a dying worker is started again for the
-    files not done, and a file in flight during two breaks is reported as failed. The
+    files not done, and a file in flight during two breaks runs again alone, failing if it
+    kills its worker then. The
     workers write without fsync and this process syncs (:class:`_Syncer`), so a worker
     never waits for the disk."""
     syncer = _Syncer(emit, job.sync)
@@ -338,26 +339,50 @@ def _in_processes(job: Job, todo: Todo, workers: int, emit: Emit) -> None:
 
 
 def _pools(job: Job, todo: Todo, workers: int, emit: Emit) -> None:
+    """Parallel rounds until no file is left or every one left broke a pool twice; those
+    then run one at a time (:func:`_alone`), where a break names its file."""
     ctx = multiprocessing.get_context("spawn")
     left = list(todo)
     breaks: Dict[int, int] = {}
+    suspects: List[Tuple[int, Path]] = []
     while left:
         with cf.ProcessPoolExecutor(
             workers, mp_context=ctx, initializer=_init_worker, initargs=(job.threads,)
         ) as pool:
             futures = {pool.submit(run_one, job, i, p): (i, p) for i, p in left}
-            again = []
+            again: List[Tuple[int, Path]] = []
             for fut in cf.as_completed(futures):
                 i, p = futures[fut]
                 try:
                     emit(fut.result())
                 except cf.process.BrokenProcessPool:
+                    # Every pending file of a broken pool fails, not only the one whose
+                    # worker died (a neighbour in flight, or queued): run it again.
                     breaks[i] = breaks.get(i, 0) + 1
-                    if breaks[i] >= 2:
-                        emit(Outcome(i, str(p), _size(p), error=f"{p}: a worker process died"))
-                    else:
-                        again.append((i, p))
+                    (suspects if breaks[i] >= 2 else again).append((i, p))
             left = sorted(again)
+    _alone(job, sorted(suspects), ctx, emit)
+
+
+def _alone(job: Job, todo: Todo, ctx: Any, emit: Emit) -> None:
+    """Each file by itself in a one-worker pool (a new pool after each break): a file whose
+    worker dies here is the one that kills it, and fails; the others complete."""
+    pool = None
+    try:
+        for i, p in todo:
+            if pool is None:
+                pool = cf.ProcessPoolExecutor(
+                    1, mp_context=ctx, initializer=_init_worker, initargs=(job.threads,)
+                )
+            try:
+                emit(pool.submit(run_one, job, i, p).result())
+            except cf.process.BrokenProcessPool:
+                emit(Outcome(i, str(p), _size(p), error=f"{p}: a worker process died"))
+                pool.shutdown(wait=True)
+                pool = None
+    finally:
+        if pool is not None:
+            pool.shutdown(wait=True)
 
 
 def _on_dask(job: Job, todo: Todo, scheduler: str, emit: Emit) -> None:
