@@ -48,6 +48,34 @@ def test_motion_constructor_misuse_names_the_argument():
             _motion(**kw)
 
 
+@pytest.mark.parametrize("frames", [3, 300, 5000])
+def test_the_first_bad_row_is_named_in_every_dtype_and_layout(frames):
+    """The core's one-pass check (float32/float64, C-contiguous) and NumPy's (other dtypes,
+    strided arrays) name the same first bad row, across the core's groups of rows."""
+    rng = np.random.default_rng(frames)
+    for where in (0, frames // 2, frames - 1):
+        for kind in ("nan", "inf", "zero"):
+            q = rng.normal(size=(frames, 2, 4))
+            q[where, 1] = 0.0 if kind == "zero" else 0.5
+            if kind != "zero":
+                q[where, 1, 3] = np.nan if kind == "nan" else -np.inf
+            q[-1, 0, 0] = np.nan if where < frames - 1 else q[-1, 0, 0]  # a later bad row
+            msg = (
+                rf"local_quat\[{where}, 1\] has zero norm"
+                if kind == "zero"
+                else rf"local_quat\[{where}, 1\] is not finite"
+            )
+            for arr in (q, q.astype(np.float32), np.asfortranarray(q), q.astype(np.float16)):
+                with pytest.raises(ValueError, match=msg):
+                    _motion(root_pos=np.zeros((frames, 3)), local_quat=arr)
+        root = np.zeros((frames, 3))
+        root[where, 2] = np.inf
+        with pytest.raises(ValueError, match=rf"root_pos\[{where}\] is not finite"):
+            _motion(root_pos=root, local_quat=np.tile([0.0, 0, 0, 1], (frames, 2, 1)))
+    zero_root = np.zeros((frames, 3))  # zero vectors are fine, only quaternions need a norm
+    _motion(root_pos=zero_root, local_quat=np.tile([0.0, 0, 0, 1.0], (frames, 2, 1)))
+
+
 def test_convention_arguments_are_checked_even_for_a_motion():
     m = dirinv.read_motion(SAMPLE)
     q = m.root_quat

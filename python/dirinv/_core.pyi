@@ -40,6 +40,7 @@ __all__ = [
     "_kernel",
     "_kernels",
     "crc32",
+    "first_bad_row",
     "yaw_angle",
     "yaw_quat",
     "canonicalize",
@@ -95,6 +96,11 @@ def _kernel() -> str:
 
 def _kernels() -> List[str]:
     """The names of the paths this CPU can run, fastest first."""
+
+def first_bad_row(a: npt.NDArray[Any], quat: bool) -> Optional[Tuple[int, str]]:
+    """The first row (flat index over ``a.shape[:-1]``) of a C-contiguous float32/float64
+    array holding NaN or infinity or, with ``quat``, all zeros: ``(row, "not finite" | "zero
+    norm")``, or None; one pass, the GIL released for large arrays."""
 
 def crc32(data: npt.NDArray[np.uint8], value: int = 0) -> int:
     """``zlib.crc32`` of the bytes of a C-contiguous 1-D uint8 array, continuing from

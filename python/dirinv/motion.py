@@ -17,7 +17,7 @@ from typing import Any, Dict, List, Optional, Tuple, Union
 
 import numpy as np
 
-from . import _kinematics
+from . import _core, _kinematics
 from ._batch import floats
 from ._conventions import Vector3, float_array, parse_direction, parse_flag, parse_up
 from ._files import atomic_savez, open_npz
@@ -39,21 +39,34 @@ def _numbers(x: Any, what: str) -> np.ndarray:
 
 
 def _check_rows(a: np.ndarray, what: str, quat: bool) -> None:
-    """The first non-finite (or, for quaternions, zero-norm) row, named by its index."""
+    """The first non-finite (or, for quaternions, zero-norm) row, named by its index: one
+    pass in the core for C-contiguous float32/float64 arrays, NumPy for the others."""
     if a.size == 0:
         return
-    finite = np.isfinite(a).all(axis=-1)
-    if not finite.all():
-        idx = tuple(int(i) for i in np.argwhere(~finite)[0])
-        raise ValueError(f"{what}[{', '.join(map(str, idx))}] is not finite (NaN or infinity).")
-    if quat:
-        zero = ~np.any(a != 0, axis=-1)
-        if zero.any():
-            idx = tuple(int(i) for i in np.argwhere(zero)[0])
-            raise ValueError(
-                f"{what}[{', '.join(map(str, idx))}] has zero norm; every joint rotation must "
-                "be a non-zero quaternion."
-            )
+    if a.dtype in _CORE_DTYPES and a.flags.c_contiguous:
+        found = _core.first_bad_row(a, quat)
+        if found is None:
+            return
+        flat, kind = found
+        idx = tuple(int(i) for i in np.unravel_index(flat, a.shape[:-1]))
+        zero = kind == "zero norm"
+    else:
+        finite = np.isfinite(a).all(axis=-1)
+        zeros = ~np.any(a != 0, axis=-1) if quat else np.zeros(finite.shape, bool)
+        bad = ~finite | zeros
+        if not bad.any():
+            return
+        idx = tuple(int(i) for i in np.argwhere(bad)[0])
+        zero = bool(finite[idx])
+    where = f"{what}[{', '.join(map(str, idx))}]"
+    if zero:
+        raise ValueError(
+            f"{where} has zero norm; every joint rotation must be a non-zero quaternion."
+        )
+    raise ValueError(f"{where} is not finite (NaN or infinity).")
+
+
+_CORE_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 @dataclasses.dataclass(eq=False)

@@ -15,6 +15,7 @@ pub mod interrupt;
 mod number;
 mod par;
 pub mod real;
+pub mod rows;
 pub mod search;
 mod vec3;
 pub mod yaw;

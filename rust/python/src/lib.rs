@@ -19,6 +19,7 @@ mod fk;
 mod humanml3d;
 mod interrupt;
 mod kernel;
+mod rows;
 mod search;
 mod yaw;
 
@@ -153,5 +154,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     search::register(m)?;
     humanml3d::register(m)?;
     crc::register(m)?;
+    rows::register(m)?;
     Ok(())
 }
