@@ -128,7 +128,7 @@ def frames_plan(qbatch: Shape, vbatch: Shape) -> Tuple[Shape, Shape, int]:
     return full, qpad, split
 
 
-def _contiguous(x: np.ndarray, dtype: np.dtype) -> np.ndarray:
+def contiguous(x: np.ndarray, dtype: np.dtype) -> np.ndarray:
     """``np.ascontiguousarray(x, dtype)``, without its call when ``x`` already is."""
     if x.dtype is dtype and x.flags.c_contiguous:
         return x
@@ -142,16 +142,16 @@ def frames_inputs(
     if qs[:-1] == vs[:-1]:
         # Fast path of one vector per quaternion, (..., 4) with (..., 3): nothing broadcasts,
         # k = 1 (np.broadcast_shapes alone costs more than a one-frame call's work).
-        qq = _contiguous(q, dtype)
-        vv = _contiguous(v, dtype)
+        qq = contiguous(q, dtype)
+        vv = contiguous(v, dtype)
         vb = vs[:-1]
         return qq, vv, 1, vb, vb
     if len(qs) >= 3 and qs[-2] == 1 and qs[:-2] == vs[:-2]:
         # Fast path of the common case, quat (..., T, 1, 4) with vectors (..., T, J, 3): the
         # plan below gives prefix (..., T) and k = J for it (the core reads quat flat, the
         # same as (..., T, 4)).
-        qq = _contiguous(q, dtype)
-        vv = _contiguous(v, dtype)
+        qq = contiguous(q, dtype)
+        vv = contiguous(v, dtype)
         vb = vs[:-1]
         return qq, vv, vs[-2], vb, vb[:-1]
     qb, vb = qs[:-1], vs[:-1]

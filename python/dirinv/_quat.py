@@ -13,10 +13,20 @@ import numpy as np
 from numpy.typing import NDArray
 
 from . import _core
-from ._batch import Rows, check_out, frames_inputs, padded
-from ._conventions import ON_INVALID, float_array, parse_choice, parse_flag, result_dtype, up_index
+from ._batch import check_out, contiguous, floats, frames_inputs, padded, raise_row_error
+from ._conventions import (
+    ON_INVALID,
+    float_array,
+    parse_choice,
+    parse_flag,
+    result_dtype,
+    up_index,
+)
 
 __all__ = ["multiply", "rotate", "up_in_root"]
+
+#: ``on_invalid`` spellings parsed once (the general path gives the errors).
+_POLICY = {"raise": "raise", "nan": "nan"}
 
 
 def multiply(
@@ -54,21 +64,30 @@ def multiply(
     >>> np.round(dirinv.multiply(z90, z90), 12).tolist()   # 180 deg about Z
     [0.0, 0.0, 1.0, 0.0]
     """
-    qa = float_array(a, "a", 4)
-    qb = float_array(b, "b", 4)
-    dtype = result_dtype(qa, qb)
-    try:
-        batch = np.broadcast_shapes(qa.shape[:-1], qb.shape[:-1])
-    except ValueError:
-        raise ValueError(f"Shapes of `a` {qa.shape} and `b` {qb.shape} do not broadcast.") from None
-    policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
+    qa = floats(a, "a", 4)
+    qb = floats(b, "b", 4)
+    dtype = qa.dtype if qa.dtype is qb.dtype else result_dtype(qa, qb)
+    policy = _POLICY.get(on_invalid) if type(on_invalid) is str else None
+    if policy is None:
+        policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
+    sf = scalar_first if type(scalar_first) is bool else parse_flag(scalar_first)
+    if qa.shape == qb.shape:  # nothing broadcasts (np.broadcast_shapes alone costs ~5 us)
+        batch = qa.shape[:-1]
+        aa, bb = contiguous(qa, dtype), contiguous(qb, dtype)
+    else:
+        try:
+            batch = np.broadcast_shapes(qa.shape[:-1], qb.shape[:-1])
+        except ValueError:
+            raise ValueError(
+                f"Shapes of `a` {qa.shape} and `b` {qb.shape} do not broadcast."
+            ) from None
+        aa = np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype)
+        bb = np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype)
     res = check_out(out, batch + (4,), dtype)
-    # The binding copies an input that overlaps `res` (out= an input: in place).
-    aa = np.ascontiguousarray(np.broadcast_to(qa, batch + (4,)), dtype=dtype)
-    bb = np.ascontiguousarray(np.broadcast_to(qb, batch + (4,)), dtype=dtype)
-    with Rows(a=(batch, qa.shape[:-1]), b=(batch, qb.shape[:-1])):
-        sf = parse_flag(scalar_first)
+    try:  # the binding copies an input that overlaps `res` (out= an input: in place)
         _core.multiply(aa.reshape(-1), bb.reshape(-1), sf, res.reshape(-1), policy)
+    except _core.RowError as e:
+        raise_row_error(e, {"a": (batch, qa.shape[:-1]), "b": (batch, qb.shape[:-1])})
     return res
 
 
@@ -107,15 +126,21 @@ def rotate(
     >>> np.round(dirinv.rotate(z90, [1.0, 0.0, 0.0]), 12).tolist()
     [0.0, 1.0, 0.0]
     """
-    q = float_array(quat, "quat", 4)
-    v = float_array(vectors, "vectors", 3)
-    policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
-    dtype = result_dtype(q, v)
+    q = floats(quat, "quat", 4)
+    v = floats(vectors, "vectors", 3)
+    policy = _POLICY.get(on_invalid) if type(on_invalid) is str else None
+    if policy is None:
+        policy = parse_choice(on_invalid, "on_invalid", ON_INVALID)
+    sf = scalar_first if type(scalar_first) is bool else parse_flag(scalar_first)
+    dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
     qq, vv, k, full, prefix = frames_inputs(q, v, dtype)
     res = check_out(out, full + (3,), dtype)  # the binding copies an input overlapping it
-    with Rows(quat=(padded(prefix, full), q.shape[:-1]), vectors=(full, v.shape[:-1])):
-        sf = parse_flag(scalar_first)
+    try:
         _core.rotate(qq.reshape(-1), vv.reshape(-1), k, sf, res.reshape(-1), policy)
+    except _core.RowError as e:
+        raise_row_error(
+            e, {"quat": (padded(prefix, full), q.shape[:-1]), "vectors": (full, v.shape[:-1])}
+        )
     return res
 
 
