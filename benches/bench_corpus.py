@@ -1,8 +1,12 @@
 """Corpus throughput of ``dirinv features``: files/s, frames/s and MB/s, in one run.
 
-The corpus is COPIES copies of the shared clips (``../shared/data/bvh/*.bvh`` and the
-DeepMimic clips of ``../shared/data/deepmimic``, not the character file) in a temporary
-folder. Rows, all on the same corpus and in the same process:
+The corpus is ``../shared/data/corpus`` (40 real BVH clips, five rigs; every 8th file with
+``--quick``), copied to a temporary folder; where it is absent, copies of the shared clips
+(``../shared/data/bvh/*.bvh`` and the DeepMimic clips, not the character file). Rows, all
+on the same files and in the same process:
+
+- one row per stage of the path (:func:`stages`: raw read, parse, FK against a memcpy of
+  its output, search, features, write with its fsync share), one thread;
 
 - ``compute-only, 1 core``: read + features of every file with one dirinv thread, nothing
   written, in one fresh worker process started the way the job starts its workers
@@ -53,6 +57,18 @@ SHARED = Path(os.environ.get("DIRINV_SHARED") or Path(__file__).parents[1] / "..
 DATA = SHARED / "data"
 
 
+#: The issue's corpus: 40 real BVH clips (dance, locomotion, rotational motion; five rigs).
+CORPUS = DATA / "corpus"
+#: Files of ``--quick``: every QUICK_EVERY-th corpus file (by name).
+QUICK_EVERY = 8
+
+
+def _corpus(quick: bool) -> List[Path]:
+    """The corpus files (all, or a subset with ``quick``); empty where it is absent."""
+    files = sorted(CORPUS.glob("**/*.bvh"))
+    return files[::QUICK_EVERY] if quick else files
+
+
 def _clips() -> List[Path]:
     bvh = sorted((DATA / "bvh").glob("*.bvh"))
     dm = [p for p in sorted((DATA / "deepmimic").glob("*.txt")) if "character" not in p.name]
@@ -60,8 +76,8 @@ def _clips() -> List[Path]:
     return bvh + dm
 
 
-def make_corpus(folder: Path, copies: int) -> List[Path]:
-    clips = _clips()
+def make_corpus(folder: Path, copies: int, clips: Optional[List[Path]] = None) -> List[Path]:
+    clips = _clips() if clips is None else clips
     if not clips:
         raise Skipped(f"no clips in {DATA}")
     folder.mkdir(parents=True, exist_ok=True)
@@ -97,18 +113,116 @@ def _members(folder: Path) -> Dict[str, Dict[str, bytes]]:
     return out
 
 
+def stages(paths: List[Path], out: Path, rounds: int) -> List[Dict[str, Any]]:
+    """Each stage of the corpus path on every file, one dirinv thread, in this process, in
+    alternated rounds (best of each), against its limit on this machine:
+
+    - ``raw read``: the files' bytes from the page cache (``Path.read_bytes``): the limit
+      of ``parse``;
+    - ``parse``: ``read_motion`` (the core's parser, the Motion, its facing), MB/s;
+    - ``fk``: ``Motion.forward_kinematics()``, frames/s, against ``memcpy``, a copy of as
+      many bytes as it writes (7 float64 a joint a frame);
+    - ``search``: ``motion_direction(method="auto")``; ``features``: ``features(kind="dim")``
+      (the search, FK and the arrays, what the job computes);
+    - ``write``: the features' ``.npz`` written as the job does (stored, fsynced), MB/s of
+      output, and how much of that is the fsync.
+    """
+    import numpy as np
+
+    import dirinv
+    from dirinv import _jobs, _tasks
+
+    motions = [_tasks.read_clip(p, None) for p in paths]
+    feats = [_tasks.features_file(p, out_dir=out) for p in paths]
+    mb_in = sum(p.stat().st_size for p in paths) / 1e6
+    frames = sum(m.num_frames for m in motions)
+    fk_bytes = sum(m.num_frames * m.num_joints * 7 * 8 for m in motions)
+    src = np.ones(fk_bytes // 8)
+    dst = np.empty_like(src)
+    out.mkdir(parents=True, exist_ok=True)
+
+    def write(sync: bool) -> None:
+        for r in feats:
+            for o in r.outputs:
+                _jobs.write_output(o, compress=False, sync=sync)
+
+    cases = {
+        "raw read": lambda: [p.read_bytes() for p in paths],
+        "parse": lambda: [_tasks.read_clip(p, None) for p in paths],
+        "fk": lambda: [m.forward_kinematics() for m in motions],
+        "memcpy of the fk output": lambda: np.copyto(dst, src),
+        "search (auto)": lambda: [dirinv.motion_direction(m) for m in motions],
+        "features (dim, auto)": lambda: [dirinv.features(m) for m in motions],
+        "write (stored, fsync)": lambda: write(True),
+        "write (stored, no fsync)": lambda: write(False),
+    }
+    best = dict.fromkeys(cases, float("inf"))
+    threads = dirinv.get_num_threads()
+    dirinv.set_num_threads(1)
+    try:
+        for _ in range(rounds):
+            for name, fn in cases.items():
+                t0 = time.perf_counter()
+                fn()
+                best[name] = min(best[name], time.perf_counter() - t0)
+    finally:
+        dirinv.set_num_threads(threads)
+    out_mb = sum(p.stat().st_size for p in out.iterdir()) / 1e6
+    t = best
+    rows = [
+        {"stage": "raw read", "seconds": t["raw read"], "mb_per_s": mb_in / t["raw read"]},
+        {
+            "stage": "parse",
+            "seconds": t["parse"],
+            "mb_per_s": mb_in / t["parse"],
+            "frames_per_s": frames / t["parse"],
+            "of_raw_read": t["raw read"] / t["parse"],
+        },
+        {
+            "stage": "fk",
+            "seconds": t["fk"],
+            "frames_per_s": frames / t["fk"],
+            "gb_per_s_out": fk_bytes / t["fk"] / 1e9,
+            "of_memcpy": t["memcpy of the fk output"] / t["fk"],
+        },
+        {
+            "stage": "search (auto)",
+            "seconds": t["search (auto)"],
+            "frames_per_s": frames / t["search (auto)"],
+        },  # fmt: skip
+        {
+            "stage": "features (dim, auto)",
+            "seconds": t["features (dim, auto)"],
+            "frames_per_s": frames / t["features (dim, auto)"],
+        },  # fmt: skip
+        {
+            "stage": "write (stored, fsync)",
+            "seconds": t["write (stored, fsync)"],
+            "mb_per_s_out": out_mb / t["write (stored, fsync)"],
+            "fsync_share": 1 - t["write (stored, no fsync)"] / t["write (stored, fsync)"],
+        },
+    ]
+    for r in rows:
+        r.update(files=len(paths), frames=frames, mb=round(mb_in, 1))
+    return rows
+
+
 def run(quick: bool) -> List[Dict[str, Any]]:
     """One row per configuration (see the module docstring), then a target row."""
     import dirinv
     from dirinv import _jobs, _tasks
 
-    copies = 4 if quick else 40
+    corpus = _corpus(quick)
+    # The real corpus once where it is (../shared/data/corpus), else copies of the clips.
+    copies = 1 if corpus else (4 if quick else 40)
     rows: List[Dict[str, Any]] = []
     tmp = Path(tempfile.mkdtemp(prefix="dirinv-bench-corpus-"))
     threads = dirinv.get_num_threads()
     try:
-        paths = make_corpus(tmp / "in", copies)
+        paths = make_corpus(tmp / "in", copies, corpus or None)
         mb = sum(p.stat().st_size for p in paths) / 1e6
+        rows.extend(stages(paths, tmp / "stages", 1 if quick else 3))
+        shutil.rmtree(tmp / "stages")
 
         def row(config: str, seconds: float, frames: int, **extra: Any) -> Dict[str, Any]:
             r = {
@@ -123,7 +237,7 @@ def run(quick: bool) -> List[Dict[str, Any]]:
             }
             r.update(extra)
             # A configuration run again (the rounds below) keeps its best time.
-            old = next((i for i, x in enumerate(rows) if x["config"] == config), None)
+            old = next((i for i, x in enumerate(rows) if x.get("config") == config), None)
             if old is None:
                 rows.append(r)
             elif seconds < rows[old]["seconds"]:
@@ -178,7 +292,7 @@ def run(quick: bool) -> List[Dict[str, Any]]:
             compute_only()
             job("job, 1 worker (this process)", tmp / "w1", workers=1)
             job("job, 2 workers", tmp / "w2", workers=2)
-        base = next(r for r in rows if r["config"] == "compute-only, 1 core")
+        base = next(r for r in rows if r.get("config") == "compute-only, 1 core")
         job("job, 2 workers, zlib", tmp / "z2", workers=2, compress=True)
         try:
             import distributed
@@ -195,8 +309,16 @@ def run(quick: bool) -> List[Dict[str, Any]]:
             ) as cluster:
                 job("dask LocalCluster 2x1", tmp / "dk", scheduler=cluster.scheduler_address)
         for r in rows:
-            r["x_compute"] = r["frames_per_s"] / base["frames_per_s"]
-        two = next(r for r in rows if r["config"] == "job, 2 workers")
+            if "config" in r:
+                r["x_compute"] = r["frames_per_s"] / base["frames_per_s"]
+        two = next(r for r in rows if r.get("config") == "job, 2 workers")
+        rows.append(
+            {
+                "config": "target: compute-only 1 core >= 250k frames/s",
+                "frames_per_s": base["frames_per_s"],
+                "met": bool(base["frames_per_s"] >= 250e3),
+            }
+        )
         rows.append(
             {
                 "config": "target: 2 workers end to end >= 1.6x compute-only 1 core",
