@@ -20,7 +20,7 @@ from typing import Any, Callable, List, Optional, Tuple
 
 from ..motion import Motion, PathLike
 from .amass import is_amass_npz, read_amass
-from .bvh import read_bvh
+from .bvh import checked_frame_time, read_bvh
 from .deepmimic import read_deepmimic
 from .errors import MotionFileError
 from .rig import resolve_facing
@@ -40,6 +40,8 @@ class Options:
     lateral: Any = None
     character: Optional[PathLike] = None
     end_sites: bool = True
+    root: Optional[str] = "auto"
+    frame_time: Optional[float] = None
 
 
 @dataclass(frozen=True)
@@ -66,7 +68,13 @@ def _with_axes(m: Motion, opts: Options) -> Motion:
 
 def _read_bvh(path: Path, opts: Options) -> Motion:
     return read_bvh(
-        path, up=opts.up, facing=opts.facing, lateral=opts.lateral, end_sites=opts.end_sites
+        path,
+        up=opts.up,
+        facing=opts.facing,
+        lateral=opts.lateral,
+        end_sites=opts.end_sites,
+        root=opts.root,
+        frame_time=opts.frame_time,
     )
 
 
@@ -137,6 +145,8 @@ def read_motion(
     lateral: Any = None,
     character: Optional[PathLike] = None,
     end_sites: bool = True,
+    root: Optional[str] = "auto",
+    frame_time: Optional[float] = None,
 ) -> Motion:
     """Read any supported motion file: BVH, DeepMimic JSON, AMASS or a dirinv ``.npz``.
 
@@ -159,6 +169,11 @@ def read_motion(
         DeepMimic character file (see :func:`dirinv.read_deepmimic`).
     end_sites : bool, default True
         BVH: keep End Sites as joints (see :func:`dirinv.read_bvh`).
+    root : "auto", None or str, default "auto"
+        BVH: the joint that becomes the root (see :func:`dirinv.read_bvh`); other formats
+        have one root and refuse a joint name.
+    frame_time : float, optional
+        Seconds per frame instead of the file's (any format).
 
     Returns
     -------
@@ -183,5 +198,19 @@ def read_motion(
     (1.0, 0.0, 0.0)
     """
     p = Path(path)
-    opts = Options(up=up, facing=facing, lateral=lateral, character=character, end_sites=end_sites)
-    return _choose(p).read(p, opts)
+    opts = Options(
+        up=up,
+        facing=facing,
+        lateral=lateral,
+        character=character,
+        end_sites=end_sites,
+        root=root,
+        frame_time=frame_time,
+    )
+    fmt = _choose(p)
+    if fmt.label != "BVH" and root not in ("auto", None):
+        raise ValueError(f"{p}: `root`={root!r} is for BVH files; {fmt.label} has one root.")
+    m = fmt.read(p, opts)
+    if frame_time is not None:
+        m.frame_time = checked_frame_time(frame_time, m.frame_time)
+    return m
