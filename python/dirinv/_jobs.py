@@ -15,6 +15,10 @@ inputs writing one output). :func:`run_job` runs it over many files:
   number of workers, the scheduler or the order files finish in.
 - A file that fails (an exception while reading, computing or writing) becomes an
   :class:`Outcome` with ``error`` set; the others go on. Outcomes come back in input order.
+
+An input is a path, or any picklable ``os.PathLike`` (kept as given, so that it can carry
+more than a path: :mod:`dirinv.humanml3d` passes rows of an index); ``str(input)`` names it
+in outcomes, errors and progress, ``os.fspath(input)`` is the file whose size is counted.
 """
 
 from __future__ import annotations
@@ -48,6 +52,9 @@ from . import _core
 from ._files import _atomic_write, clean_temporaries, fsync_path, is_complete, write_npz
 
 __all__ = ["FileResult", "Job", "Outcome", "Output", "Progress", "run_job"]
+
+#: One input of a job: a path, or a PathLike that carries more (see the module docstring).
+Item = Union[Path, "os.PathLike[str]"]
 
 
 @dataclasses.dataclass(frozen=True)
@@ -98,15 +105,15 @@ class Job:
     clean : folders whose leftover temporaries (``.*.dirinv-tmp``) are removed on start.
     """
 
-    compute: Callable[[Path], FileResult]
-    targets: Optional[Callable[[Path], Sequence[Path]]] = None
+    compute: Callable[[Any], FileResult]  #: of one input (a Path or the PathLike given)
+    targets: Optional[Callable[[Any], Sequence[Path]]] = None
     compress: bool = False
     sync: bool = True
     threads: int = 1
     clean: Sequence[Path] = ()
 
 
-def failure_message(path: Union[str, Path], err: BaseException) -> str:
+def failure_message(path: Union[str, Item], err: BaseException) -> str:
     """``"PATH: reason"`` for a file that failed (the reason names the line if it can)."""
     if isinstance(err, OSError) and err.strerror:
         text = err.strerror[:1].lower() + err.strerror[1:]  # "no such file or directory"
@@ -134,9 +141,9 @@ def write_output(out: Output, compress: bool = False, sync: bool = True) -> Path
     return _atomic_write(Path(out.path), write, sync)
 
 
-def _size(path: Path) -> int:
+def _size(path: Item) -> int:
     try:
-        return path.stat().st_size
+        return os.stat(path).st_size
     except OSError:
         return 0
 
@@ -146,7 +153,7 @@ def _use_threads(n: int) -> None:
         _core.set_num_threads(n)
 
 
-def compute_one(job: Job, index: int, path: Path) -> Any:
+def compute_one(job: Job, index: int, path: Item) -> Any:
     """Step 1 of a file: ``job.compute(path)``; an Outcome if it failed, else the result."""
     _use_threads(job.threads)
     try:
@@ -155,7 +162,7 @@ def compute_one(job: Job, index: int, path: Path) -> Any:
         return Outcome(index, str(path), _size(path), error=failure_message(path, e))
 
 
-def write_one(job: Job, index: int, path: Path, res: Any) -> Outcome:
+def write_one(job: Job, index: int, path: Item, res: Any) -> Outcome:
     """Step 2 of a file: write what :func:`compute_one` returned."""
     if isinstance(res, Outcome):
         return res
@@ -166,7 +173,7 @@ def write_one(job: Job, index: int, path: Path, res: Any) -> Outcome:
     return Outcome(index, str(path), _size(path), int(res.frames), written, res.row)
 
 
-def run_one(job: Job, index: int, path: Path) -> Outcome:
+def run_one(job: Job, index: int, path: Item) -> Outcome:
     """Compute and write one file (what each worker runs); never raises for a bad file."""
     return write_one(job, index, path, compute_one(job, index, path))
 
@@ -224,7 +231,7 @@ class Progress:
 # ----------------------------------------------------------------------------- runners
 
 
-Todo = Sequence[Tuple[int, Path]]
+Todo = Sequence[Tuple[int, Item]]
 Emit = Callable[["Outcome"], None]
 
 
@@ -281,7 +288,7 @@ def _leave_thread_pool() -> None:
         pass
 
 
-def run_one_on_dask(job: Job, index: int, path: Path) -> Outcome:
+def run_one_on_dask(job: Job, index: int, path: Item) -> Outcome:
     """:func:`run_one` as a Dask task: compute and write, then (with ``job.sync``) leave the
     worker's thread pool and fsync the outputs and their folder, so the worker computes
     its next file while this one waits for the disk (a network filesystem's fsync is
@@ -383,7 +390,7 @@ def _on_dask(job: Job, todo: Todo, scheduler: str, emit: Emit) -> None:
 
 def run_job(
     job: Job,
-    paths: Sequence[Path],
+    paths: Sequence[Union[str, Item]],
     *,
     workers: Optional[int] = None,
     scheduler: Optional[str] = None,
@@ -396,7 +403,7 @@ def run_job(
     Parameters
     ----------
     job : Job
-    paths : sequence of Path
+    paths : sequence of Path (or str, or PathLike inputs kept as given)
     workers : int, optional
         Worker processes (default: every core; 1 runs in this process).
     scheduler : str, optional
@@ -446,8 +453,8 @@ def run_job(
 
     todo = []
     claimed: Dict[str, str] = {}
-    for i, p in enumerate(paths):
-        p = Path(p)
+    for i, given in enumerate(paths):
+        p: Item = given if isinstance(given, os.PathLike) else Path(given)
         targets = [Path(t) for t in job.targets(p)] if job.targets is not None else []
         clash = next((claimed[str(t)] for t in targets if str(t) in claimed), None)
         if clash is not None:
