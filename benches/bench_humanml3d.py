@@ -27,7 +27,7 @@ from timing import best_time
 
 import dirinv
 from dirinv import humanml3d
-from dirinv.humanml3d import _skeleton
+from dirinv.humanml3d import _api, _skeleton
 
 DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "humanml3d"
 
@@ -94,7 +94,7 @@ def run(quick: bool, repo: Optional[Path] = None) -> List[Dict[str, Any]]:
         for mode in humanml3d.MODES:
             sec = _time(partial(humanml3d.features, joints, mode=mode), repeats, min_time)
             row[f"{mode}_fps"] = t / sec
-        numpy_only = partial(humanml3d._features64, joints, "legacy", 0.002, rust=False)
+        numpy_only = partial(_api._features64, joints, "legacy", 0.002, rust=False)
         sec = _time(numpy_only, repeats, min_time)
         row["legacy_numpy_fps"] = t / sec
         if theirs is not None:

@@ -8,7 +8,7 @@ import pytest
 from helpers import DATA
 
 from dirinv import cli, humanml3d
-from dirinv.humanml3d import _legacy, _skeleton
+from dirinv.humanml3d import _api, _legacy, _skeleton
 
 HML = DATA / "humanml3d"
 needs_hml = pytest.mark.skipif(
@@ -238,8 +238,8 @@ def test_degenerate_bones_do_not_give_nan():
 @pytest.mark.parametrize("make", [walk, cartwheel])
 def test_rust_core_matches_the_numpy_reference(mode, make):
     joints = make()
-    rust = humanml3d._features64(joints, mode, 0.002, rust=True)
-    numpy = humanml3d._features64(joints, mode, 0.002, rust=False)
+    rust = _api._features64(joints, mode, 0.002, rust=True)
+    numpy = _api._features64(joints, mode, 0.002, rust=False)
     np.testing.assert_allclose(rust, numpy, atol=1e-10)
 
 

@@ -19,6 +19,7 @@ from ._skeleton import (
     PARENTS,
     RAW_OFFSETS,
     ROTATION_PARENT,
+    TARGET_LENGTHS,
     gaussian_smooth,
     uniform_skeleton,
 )
@@ -39,10 +40,10 @@ _RPAR = np.array(ROTATION_PARENT[1:])
 _EPS = 1e-12
 
 
-def prepare(joints: F64) -> F64:
-    """Uniform skeleton, on the floor (lowest joint of the clip at y = 0), root XZ of frame 0
-    at the origin."""
-    pos = uniform_skeleton(joints)
+def prepare(joints: F64, lengths: F64 = TARGET_LENGTHS) -> F64:
+    """Uniform skeleton (bone ``lengths``), on the floor (lowest joint of the clip at y = 0),
+    root XZ of frame 0 at the origin."""
+    pos = uniform_skeleton(joints, lengths)
     pos[..., 1] -= pos[..., 1].min()
     pos[..., [0, 2]] -= pos[0, 0, [0, 2]]
     return pos
@@ -163,8 +164,8 @@ def assemble(glob: F64, phi: F64, feet_threshold: float, fold: bool) -> F64:
     return out
 
 
-def legacy_features(joints: F64, feet_threshold: float) -> F64:
+def legacy_features(joints: F64, feet_threshold: float, lengths: F64 = TARGET_LENGTHS) -> F64:
     """HumanML3D's ``process_file`` vectors, (T - 1, 263), float64."""
-    pos = prepare(joints)
+    pos = prepare(joints, lengths)
     glob = rotate_y(np.float64(initial_angle(pos)), pos)
     return assemble(glob, legacy_yaw(glob), feet_threshold, fold=True)

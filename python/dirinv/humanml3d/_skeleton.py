@@ -100,7 +100,7 @@ def bone_lengths(joints: F64) -> F64:
     return out
 
 
-def uniform_skeleton(joints: F64) -> F64:
+def uniform_skeleton(joints: F64, lengths: F64 = TARGET_LENGTHS) -> F64:
     """HumanML3D's ``uniform_skeleton``: the clip on the target skeleton.
 
     Root positions are scaled by the ratio of target to source leg length (right thigh plus
@@ -112,6 +112,8 @@ def uniform_skeleton(joints: F64) -> F64:
     Parameters
     ----------
     joints : ndarray, shape (T, 22, 3), float64
+    lengths : ndarray, shape (22,), float64
+        Target bone lengths (default HumanML3D's, :data:`TARGET_LENGTHS`).
 
     Returns
     -------
@@ -121,12 +123,12 @@ def uniform_skeleton(joints: F64) -> F64:
     leg = float(src[LEG_BONES[0]] + src[LEG_BONES[1]])
     if not leg > 0.0:
         raise ValueError("the right leg (hip, knee, ankle) of frame 0 has zero length")
-    scale = float(TARGET_LENGTHS[LEG_BONES[0]] + TARGET_LENGTHS[LEG_BONES[1]]) / leg
+    scale = float(lengths[LEG_BONES[0]] + lengths[LEG_BONES[1]]) / leg
     bones = joints[:, 1:] - joints[:, _PAR]
     norm = np.linalg.norm(bones, axis=-1, keepdims=True)
     ok = norm > 0
     unit = np.where(ok, bones / np.where(ok, norm, 1.0), RAW_OFFSETS[1:])
-    step = unit * TARGET_LENGTHS[1:, None]
+    step = unit * lengths[1:, None]
     out = np.empty_like(joints)
     out[:, 0] = joints[:, 0] * scale
     for j in _TOPO:
