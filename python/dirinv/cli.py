@@ -19,6 +19,8 @@ Examples
   dirinv features clips/ --direction auto --kind dim --out features/
   dirinv features joints/ --kind hml3d --mode legacy --out HumanML3D/
   dirinv features amass/ --kind hml3d --model smplh/model.npz --out HumanML3D/
+  dirinv humanml3d build --amass AMASS/ --index index.csv --model body_models/smplh/ \
+      --humanact12 pose_data/humanact12 --out HumanML3D/
 """
 
 from __future__ import annotations
@@ -46,6 +48,7 @@ from ._tasks import (
 from ._tasks import analyze_motion as analyze_motion  # the per-clip report, public here too
 from ._tasks import is_character_file as _is_character_file
 from ._tasks import is_motion_npz as _is_motion_npz
+from .humanml3d import build as hml3d_build
 
 MOTION_SUFFIXES = (".bvh", ".txt", ".json", ".npz")
 
@@ -288,6 +291,52 @@ def cmd_features(args: argparse.Namespace) -> int:
     return 0
 
 
+# ----------------------------------------------------------------------------- humanml3d
+
+
+def cmd_humanml3d_build(args: argparse.Namespace) -> int:
+    for flag, path, kind in (
+        ("--amass", args.amass, "folder"),
+        ("--index", args.index, "file"),
+        ("--model", args.model, "folder"),
+        ("--humanact12", args.humanact12, "folder"),
+    ):
+        if path is not None and not (path.is_dir() if kind == "folder" else path.is_file()):
+            print(f"error: {flag} {path}: no such {kind}", file=sys.stderr)
+            return 2
+    if not _make_dir(args.out, "--out"):
+        return 2
+    reported: List[str] = []
+
+    def report(o: Outcome) -> None:
+        if o.error is not None:
+            reported.append(o.error)
+            print(f"error: {o.error}", file=sys.stderr)
+
+    try:
+        res = hml3d_build(
+            args.amass, args.index, args.model, args.out, humanact12=args.humanact12,
+            mode=args.mode, workers=args.workers, scheduler=args.scheduler,
+            skip_existing=args.skip_existing, on_outcome=report,
+        )  # fmt: skip
+    except ValueError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    rows = len(res.outcomes)
+    skipped = sum(o.skipped for o in res.outcomes)
+    done = rows - skipped - len(res.errors)
+    print(
+        f"{args.out}: {done} rows written, {skipped} skipped (already there), "
+        f"{len(res.errors)} failed, of {rows}; {res.frames} vectors (mirrors included)"
+    )
+    if res.mean is not None:
+        print(f"{args.out / 'Mean.npy'}, {args.out / 'Std.npy'}: over every clip written")
+    if res.errors:
+        print(f"{len(res.errors)} of {rows} rows failed", file=sys.stderr)
+        return 1
+    return 0
+
+
 # ----------------------------------------------------------------------------- main
 
 
@@ -401,6 +450,40 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _job_options(fe)
     fe.set_defaults(func=cmd_features)
+
+    hm = sub.add_parser(
+        "humanml3d",
+        help="HumanML3D's dataset: 'build' makes the whole folder from AMASS and index.csv",
+    )
+    hsub = hm.add_subparsers(dest="hml3d_command", required=True)
+    hb = hsub.add_parser(
+        "build",
+        help="AMASS + index.csv -> joints/, new_joints/, new_joint_vecs/, Mean.npy, Std.npy",
+        description="HumanML3D's three notebooks in one command: every row of index.csv read "
+        "from AMASS (./pose_data/X/NAME_poses.npy is AMASS/X/NAME_poses.npz) or the "
+        "humanact12 folder, trimmed, cropped, mirrored (M-prefixed files), turned into 263-d "
+        "vectors and joints, and the corpus Mean/Std. A row that fails is reported with its "
+        "line in index.csv; the others go on.",
+    )
+    hb.add_argument("--amass", type=Path, required=True, metavar="DIR", help="the AMASS folder")
+    hb.add_argument("--index", type=Path, required=True, metavar="CSV",
+                    help="HumanML3D's index.csv")  # fmt: skip
+    hb.add_argument("--model", type=Path, required=True, metavar="DIR",
+                    help="body models: DIR/male/model.npz, DIR/female/model.npz (SMPL-H), "
+                    "DIR/neutral/model.npz for neutral clips in --mode dim")  # fmt: skip
+    hb.add_argument("--out", type=Path, required=True, metavar="DIR")
+    hb.add_argument("--humanact12", type=Path, metavar="DIR",
+                    help="the humanact12 joints (.npy) for its rows")  # fmt: skip
+    hb.add_argument("--mode", choices=["legacy", "dim"], default="legacy",
+                    help="'legacy' (default): HumanML3D's notebooks, quirks included; 'dim': "
+                    "motion-direction yaw, exact 20 fps, its own Mean/Std")  # fmt: skip
+    hb.add_argument(
+        "--skip-existing",
+        action="store_true",
+        help="leave out rows whose files are whole (resumes a killed build)",
+    )
+    _job_options(hb)
+    hb.set_defaults(func=cmd_humanml3d_build)
     return parser
 
 

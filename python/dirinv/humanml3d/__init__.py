@@ -44,6 +44,9 @@ Frame counts: T joint frames give T - 1 vectors (the last frame only enters thro
 velocities); :func:`recover_joints` of T' vectors gives T' frames of joints, as HumanML3D's
 ``recover_from_ric`` (its published ``new_joints`` are that, not its input).
 
+The whole dataset, AMASS and ``index.csv`` to the folder loaders read (crops, trims, mirrors,
+Mean/Std), is :func:`build` (``dirinv humanml3d build``; its rules: ``humanml3d._build``).
+
 Examples
 --------
 >>> from dirinv import humanml3d
@@ -54,19 +57,25 @@ Examples
 from __future__ import annotations
 
 from ._api import MODES, features, recover_joints
+from ._build import BuildResult, build, read_index, swap_left_right, target_lengths_of
 from ._legacy import LAYOUT, WIDTH
 from ._skeleton import JOINT_NAMES, PARENTS, TARGET_LENGTHS
 from ._stats import denormalize, normalize
 
 __all__ = [
+    "BuildResult",
     "JOINT_NAMES",
     "LAYOUT",
     "MODES",
     "PARENTS",
     "TARGET_LENGTHS",
     "WIDTH",
+    "build",
     "denormalize",
     "features",
     "normalize",
+    "read_index",
     "recover_joints",
+    "swap_left_right",
+    "target_lengths_of",
 ]
