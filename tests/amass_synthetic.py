@@ -44,9 +44,13 @@ def parents(J: int) -> np.ndarray:
 
 
 def rest_joints(J: int) -> np.ndarray:
-    """A plausible rest skeleton: the body above, fingers and face joints beyond it."""
+    """A plausible rest skeleton: the body above, fingers and face joints beyond it (J = 24:
+    the body and two hand joints, as humanact12's files)."""
     rest = np.zeros((J, 3))
     rest[:22] = _BODY_REST
+    if J == 24:
+        rest[22:] = _BODY_REST[20:22] * [1.1, 1, 1]
+        return rest
     par = parents(J)
     for j in range(22, J):
         p = par[j]
@@ -136,3 +140,41 @@ def write_amass(
     arrays.update(override)
     np.savez(path, **{k: v for k, v in arrays.items() if v is not None})
     return path
+
+
+def write_humanml3d_corpus(work: Path, rows, rates=(120.0, 100.0, 60.0, 150.0), seed: int = 0):
+    """A synthetic AMASS corpus laid out as HumanML3D's notebooks expect, for index ``rows``
+    ((source_path, start_frame, end_frame, new_name), e.g. real ones from its index.csv):
+    ``work/amass_data/X/NAME_poses.npz`` long enough for every row's trim and crop (rates
+    taken in turn from ``rates``, gender male or female in turn), SMPL-H models
+    ``work/body_models/smplh/{male,female}/model.npz`` and ``work/index.csv``. humanact12
+    rows get a (T, 24, 3) joints file in ``work/pose_data/humanact12/humanact12/``.
+    Returns the index path."""
+    from dirinv.humanml3d._build import TRIMS
+
+    work = Path(work)
+    for g, s in (("male", seed), ("female", seed + 5)):
+        (work / "body_models" / "smplh" / g).mkdir(parents=True, exist_ok=True)
+        write_body_model(work / "body_models" / "smplh" / g / "model.npz", 52, seed=s)
+    need = {}
+    for src, start, end, _ in rows:
+        trim = sum(n for name, n in TRIMS if name in src)
+        need[src] = max(need.get(src, 0), trim + max(int(end), int(start) + 2) + 1)
+    rng = np.random.default_rng(seed)
+    for k, (src, frames) in enumerate(sorted(need.items())):
+        rel = src.replace("./pose_data/", "", 1)
+        if "humanact12" in src:
+            path = work / "pose_data" / rel
+            path.parent.mkdir(parents=True, exist_ok=True)
+            walk = np.cumsum(rng.normal(scale=0.01, size=(60, 24, 3)), axis=0)
+            np.save(path, (walk + rest_joints(24)).astype(np.float32))
+            continue
+        fps = rates[k % len(rates)]
+        path = (work / "amass_data" / rel).with_suffix(".npz")
+        path.parent.mkdir(parents=True, exist_ok=True)
+        T = int(frames * int(fps / 20)) + 1
+        write_amass(path, T=T, fps=fps, gender=("male", "female")[k % 2], seed=seed + k)
+    index = work / "index.csv"
+    lines = ["source_path,start_frame,end_frame,new_name"] + [",".join(map(str, r)) for r in rows]
+    index.write_text("\n".join(lines) + "\n")
+    return index

@@ -5,11 +5,14 @@ API, dim's resampling and rotational clips, and bad rows named by their line of 
 from __future__ import annotations
 
 import math
+import os
+import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
-from amass_synthetic import write_amass, write_body_model
-from helpers import DATA
+from amass_synthetic import write_amass, write_body_model, write_humanml3d_corpus
+from helpers import DATA, REPO
 
 from dirinv import cli, humanml3d
 from dirinv.humanml3d import _build, _dim, _legacy
@@ -256,6 +259,49 @@ def test_mean_std_drops_files_with_nan():
     assert np.isfinite(s).all() and s[5] == s[66]  # one value per feature group
     with pytest.raises(ValueError, match="no feature vectors"):
         _build.mean_std([_build._moments(bad)])
+
+
+NOTEBOOK_ROWS = [
+    ("./pose_data/KIT/3/a_poses.npy", 0, 80, "000021.npy"),
+    ("./pose_data/Eyes_Japan_Dataset/x/b_poses.npy", 5, 50, "000001.npy"),
+    ("./pose_data/MPI_HDM05/y/c_poses.npy", 10, 40, "000002.npy"),
+    ("./pose_data/CMU/01/d_poses.npy", 3, 60, "000003.npy"),
+    ("./pose_data/TotalCapture/s1/e_poses.npy", 0, 70, "000004.npy"),
+    ("./pose_data/KIT/3/a_poses.npy", 30, -1, "000005.npy"),
+    ("./pose_data/humanact12/humanact12/P01G01R01F0001T0030A0101.npy", 0, -1, "000006.npy"),
+]
+
+
+@pytest.mark.skipif(
+    not os.environ.get("HUMANML3D_REPO"),
+    reason="HUMANML3D_REPO (a checkout of EricGuo5513/HumanML3D, run at test time) is not set",
+)
+def test_legacy_equals_their_notebooks_run_from_a_checkout(tmp_path):
+    """Their three notebooks (human_body_prior in float32 torch) and the legacy build on the
+    same clips: equal to float32 rounding."""
+    pytest.importorskip("torch")
+    sys.path.insert(0, str(REPO / "benches"))
+    from humanml3d_notebooks import run_notebooks
+
+    index = write_humanml3d_corpus(tmp_path, NOTEBOOK_ROWS)
+    run_notebooks(Path(os.environ["HUMANML3D_REPO"]), tmp_path)
+    res = humanml3d.build(tmp_path / "amass_data", index, tmp_path / "body_models/smplh",
+                          tmp_path / "D", humanact12=tmp_path / "pose_data/humanact12",
+                          workers=1, progress=False)  # fmt: skip
+    assert res.errors == []
+    theirs = {"joints": tmp_path / "joints", "new_joints": tmp_path / "HumanML3D/new_joints",
+              "new_joint_vecs": tmp_path / "HumanML3D/new_joint_vecs"}  # fmt: skip
+    for folder, tol in (("joints", 2e-6), ("new_joints", 2e-4), ("new_joint_vecs", 5e-4)):
+        names = sorted(p.name for p in theirs[folder].glob("*.npy"))
+        assert names == sorted(p.name for p in (tmp_path / "D" / folder).glob("*.npy"))
+        for name in names:
+            a, b = np.load(theirs[folder] / name), np.load(tmp_path / "D" / folder / name)
+            assert a.shape == b.shape, (folder, name)
+            np.testing.assert_allclose(b, a, atol=tol, err_msg=f"{folder}/{name}")
+    for name in ("Mean.npy", "Std.npy"):
+        a, b = np.load(tmp_path / "HumanML3D" / name), np.load(tmp_path / "D" / name)
+        assert a.dtype == b.dtype == np.float32
+        np.testing.assert_allclose(b, a, rtol=1e-4, atol=1e-5, err_msg=name)
 
 
 # ----------------------------------------------------------------------------- CLI, workers
