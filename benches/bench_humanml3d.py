@@ -11,13 +11,26 @@ https://github.com/EricGuo5513/HumanML3D (not a dependency: it needs torch and s
 ``process_file`` is taken from ``motion_representation.ipynb`` and run on the same input,
 with its target offsets built from dirinv's target bone lengths. Reported: frames/s of each
 (median of repeats), the speed-up over HumanML3D, and the largest difference of the vectors.
+
+Rows: ``features`` at 40, 200 and 1,000 frames (cut from, or tiled from, the clip), and
+``build``: the whole ``dirinv.humanml3d.build`` (legacy, one worker) of a synthetic AMASS corpus
+made for the first 200 AMASS rows of HumanML3D's real index.csv (their paths, trims and frame
+ranges; ``--quick``: 24 rows), with frames/s per stage (AMASS read and body-model FK,
+features of a clip and its mirror, the rest: writing six files and the statistics), the
+projection of the full build (the index's 13,425 AMASS rows, 1.98 M frames, twice with the
+mirrors; humanact12's rows left out) on 1 and 16 cores (16: the one-core rate times 16, the
+job being one independent task per row), and with a checkout (``--humanml3d-repo`` or
+``HUMANML3D_REPO``) their three notebooks run on the same corpus (``humanml3d_notebooks``).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
+import tempfile
+import time
 from functools import partial
 from pathlib import Path
 from typing import Any, Callable, Dict, List, Optional
@@ -29,7 +42,10 @@ import dirinv
 from dirinv import humanml3d
 from dirinv.humanml3d import _api, _skeleton
 
-DATA = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "humanml3d"
+HERE = Path(__file__).resolve().parent
+DATA = Path(os.environ.get("DIRINV_SHARED") or HERE.parent / ".." / "shared") / "data" / "humanml3d"
+#: The full build's size, from HumanML3D's index.csv: AMASS rows and their 20-fps frames.
+FULL_ROWS, FULL_FRAMES = 13_425, 1_983_213
 
 
 def clip() -> np.ndarray:
@@ -81,16 +97,29 @@ def humanml3d_process_file(repo: Path) -> Callable[[np.ndarray], np.ndarray]:
     return lambda joints: ns["process_file"](joints.copy(), 0.002)[0]
 
 
+def _cut(base: np.ndarray, frames: int) -> np.ndarray:
+    return np.concatenate([base] * (frames // len(base) + 1))[:frames]
+
+
 def run(quick: bool, repo: Optional[Path] = None) -> List[Dict[str, Any]]:
+    if repo is None and os.environ.get("HUMANML3D_REPO"):
+        repo = Path(os.environ["HUMANML3D_REPO"])
     dirinv.set_num_threads(1)
+    try:
+        return feature_rows(quick, repo) + build_rows(quick, repo)
+    finally:
+        dirinv.set_num_threads(0)
+
+
+def feature_rows(quick: bool, repo: Optional[Path]) -> List[Dict[str, Any]]:
     base = clip()
     repeats, min_time = (3, 0.05) if quick else (7, 0.3)
-    sizes = {"170": base} if quick else {"170": base, "1700": np.concatenate([base] * 10)}
+    sizes = [200] if quick else [40, 200, 1000]
     theirs = humanml3d_process_file(repo) if repo is not None else None
     rows = []
-    for joints in sizes.values():
+    for joints in (_cut(base, n) for n in sizes):
         t = len(joints)
-        row: Dict[str, Any] = {"frames": t}
+        row: Dict[str, Any] = {"row": "features", "frames": t}
         for mode in humanml3d.MODES:
             sec = _time(partial(humanml3d.features, joints, mode=mode), repeats, min_time)
             row[f"{mode}_fps"] = t / sec
@@ -112,6 +141,73 @@ def run(quick: bool, repo: Optional[Path] = None) -> List[Dict[str, Any]]:
     return rows
 
 
+def _index_rows(n: int) -> List[tuple]:
+    """The first ``n`` AMASS rows of HumanML3D's index.csv (a synthetic stand-in without it)."""
+    import csv
+
+    path = DATA / "index.csv"
+    if not path.is_file():
+        return [(f"./pose_data/KIT/{i}/clip_poses.npy", 0, 150, f"{i:06d}.npy") for i in range(n)]
+    with open(path, newline="", encoding="utf-8") as f:
+        real = [r for r in csv.DictReader(f) if "humanact12" not in r["source_path"]]
+    return [(r["source_path"], r["start_frame"], r["end_frame"], r["new_name"]) for r in real[:n]]
+
+
+def build_rows(quick: bool, repo: Optional[Path]) -> List[Dict[str, Any]]:
+    sys.path.insert(0, str(HERE.parent / "tests"))
+    from amass_synthetic import write_humanml3d_corpus
+
+    from dirinv.humanml3d import _build
+
+    n = 24 if quick else 200
+    with tempfile.TemporaryDirectory(prefix="dirinv-hml3d-") as tmp:
+        work = Path(tmp)
+        index = write_humanml3d_corpus(work, _index_rows(n))
+        amass, model = work / "amass_data", work / "body_models" / "smplh"
+        rows = _build.read_index(index, amass)
+        t0 = time.perf_counter()
+        joints = [_build.row_joints(r, model=model) for r in rows]
+        t_read = time.perf_counter() - t0
+        frames = sum(len(j) for j in joints)
+        t0 = time.perf_counter()
+        for j in joints:
+            humanml3d.features(j[:, :22])
+            humanml3d.features(_build.swap_left_right(j)[:, :22])
+        t_feat = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res = humanml3d.build(amass, index, model, work / "H", workers=1, progress=False)
+        t_build = time.perf_counter() - t0
+        assert not res.errors, res.errors[:3]
+        vectors = res.frames
+        row: Dict[str, Any] = {
+            "row": "build", "mode": "legacy", "clips": len(rows), "frames": frames,
+            "vectors": vectors, "seconds": t_build, "read_fk_fps": frames / t_read,
+            "features_fps": 2 * frames / t_feat,
+            "write_stats_fps": 2 * frames / max(t_build - t_read - t_feat, 1e-9),
+            "build_fps": frames / t_build,
+        }  # fmt: skip
+        one_core = FULL_FRAMES / row["build_fps"]
+        row["projected_full_1_core_s"] = one_core
+        row["projected_full_16_cores_s"] = one_core / 16
+        if repo is not None:
+            import warnings
+
+            from humanml3d_notebooks import run_notebooks
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                theirs = run_notebooks(repo, work)
+            total = sum(theirs.values())
+            row.update({f"theirs_{k}_s": v for k, v in theirs.items()})
+            row["theirs_seconds"] = total
+            row["speedup"] = total / t_build
+            row["theirs_projected_full_1_core_s"] = total * FULL_FRAMES / frames
+            ours = np.load(work / "H" / "Std.npy")
+            row["agree"] = bool(np.allclose(ours, np.load(work / "HumanML3D" / "Std.npy"),
+                                            rtol=1e-4, atol=1e-5))  # fmt: skip
+    return [row]
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one size, few repeats")
@@ -121,6 +217,24 @@ def main(argv: Optional[List[str]] = None) -> int:
     rows = run(args.quick, args.humanml3d_repo)
     print("frames/s, one thread")
     for r in rows:
+        if r["row"] == "build":
+            print(
+                f"build of {r['clips']} clips ({r['frames']} frames, {r['vectors']} vectors with "
+                f"mirrors): {r['seconds']:.2f} s, {r['build_fps']:,.0f} frames/s; stages: read+FK "
+                f"{r['read_fk_fps']:,.0f}, features {r['features_fps']:,.0f}, write+stats "
+                f"{r['write_stats_fps']:,.0f} frames/s; full build projected "
+                f"{r['projected_full_1_core_s'] / 60:.1f} min on 1 core, "
+                f"{r['projected_full_16_cores_s']:.0f} s on 16"
+            )
+            if "speedup" in r:
+                print(
+                    f"  their notebooks: {r['theirs_seconds']:.1f} s (pose "
+                    f"{r['theirs_pose_s']:.1f}, crop {r['theirs_crop_s']:.1f}, features "
+                    f"{r['theirs_features_s']:.1f}, stats {r['theirs_stats_s']:.1f}); x"
+                    f"{r['speedup']:.0f}; theirs projected "
+                    f"{r['theirs_projected_full_1_core_s'] / 3600:.1f} h on 1 core"
+                )
+            continue
         line = (
             f"T={r['frames']:5d}  legacy {r['legacy_fps']:11,.0f}  dim {r['dim_fps']:11,.0f}  "
             f"legacy (NumPy) {r['legacy_numpy_fps']:10,.0f}"
