@@ -530,3 +530,71 @@ def test_no_nan_on_forward_minus_z_and_coincident_joints():
             vecs = humanml3d.features(joints, mode=mode)
             assert np.isfinite(vecs).all(), mode
             assert np.isfinite(humanml3d.recover_joints(vecs)).all()
+
+
+# ----------------------------------------------------------------------------- kill -9, Dask
+
+
+def _tree(folder):
+    return {p.relative_to(folder).as_posix(): p.read_bytes() for p in sorted(folder.rglob("*.npy"))}
+
+
+def _corpus_rows(n):
+    return [(f"./pose_data/KIT/{i}/walk_poses.npy", 2, 40, f"{i:06d}.npy") for i in range(n)]
+
+
+@pytest.mark.skipif(not hasattr(os, "killpg"), reason="needs POSIX process groups (killpg)")
+def test_kill_9_leaves_whole_files_and_skip_existing_finishes_the_same_bytes(tmp_path):
+    import signal
+    import subprocess
+    import time
+
+    import dirinv
+
+    index = write_humanml3d_corpus(tmp_path, _corpus_rows(120))
+    out, ref = tmp_path / "out", tmp_path / "ref"
+    cmd = [sys.executable, "-m", "dirinv", "humanml3d", "build", "--amass",
+           str(tmp_path / "amass_data"), "--index", str(index), "--model",
+           str(tmp_path / "body_models/smplh"), "--workers", "2", "--out"]  # fmt: skip
+    env = dict(os.environ, PYTHONPATH=str(Path(dirinv.__file__).parents[1]))
+    proc = subprocess.Popen(cmd + [str(out)], env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and len(list(out.glob("new_joint_vecs/*.npy"))) < 6:
+        time.sleep(0.01)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    left = list(out.rglob("*.npy"))
+    assert 6 <= len(left) < 6 * 120 + 2, "the build should have been killed midway"
+    assert not (out / "Mean.npy").exists()
+    for p in left:
+        np.load(p)  # whole
+    subprocess.run(cmd + [str(out), "--skip-existing"], env=env, check=True, capture_output=True)
+    subprocess.run(cmd + [str(ref), "--workers", "1"], env=env, check=True, capture_output=True)
+    assert _tree(out) == _tree(ref)
+
+
+def test_a_dask_cluster_writes_the_local_bytes(tmp_path):
+    distributed = pytest.importorskip("distributed", reason='needs pip install "dirinv[dask]"')
+    import dirinv
+
+    index = write_humanml3d_corpus(tmp_path, _corpus_rows(6))
+    args = (tmp_path / "amass_data", index, tmp_path / "body_models/smplh")
+    humanml3d.build(*args, tmp_path / "local", workers=1, progress=False)
+    old = os.environ.get("PYTHONPATH")
+    os.environ["PYTHONPATH"] = str(Path(dirinv.__file__).parents[1]) + (
+        os.pathsep + old if old else ""
+    )
+    try:
+        with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=True,
+                                      host="127.0.0.1", dashboard_address=None,
+                                      silence_logs=40) as c:  # fmt: skip
+            res = humanml3d.build(*args, tmp_path / "dask", scheduler=c.scheduler_address,
+                                  progress=False)  # fmt: skip
+    finally:
+        if old is None:
+            os.environ.pop("PYTHONPATH", None)
+        else:
+            os.environ["PYTHONPATH"] = old
+    assert res.errors == []
+    assert _tree(tmp_path / "dask") == _tree(tmp_path / "local")
