@@ -15,8 +15,9 @@ with its target offsets built from dirinv's target bone lengths. Reported: frame
 Rows: ``features`` at 40, 200 and 1,000 frames (cut from, or tiled from, the clip), and
 ``build``: the whole ``dirinv.humanml3d.build`` (legacy, one worker) of a synthetic AMASS corpus
 made for the first 200 AMASS rows of HumanML3D's real index.csv (their paths, trims and frame
-ranges; ``--quick``: 24 rows), with frames/s per stage (AMASS read and body-model FK,
-features of a clip and its mirror, the rest: writing six files and the statistics), the
+ranges; ``--quick``: 24 rows) without fsync, as their notebooks write (and its time with
+the default fsync of every file), with frames/s per stage (AMASS read and body-model FK,
+features of a clip and its mirror, writing the six files of a row without fsync), the
 projection of the full build (the index's 13,425 AMASS rows, 1.98 M frames, twice with the
 mirrors; humanact12's rows left out) on 1 and 16 cores (16: the one-core rate times 16, the
 job being one independent task per row), and with a checkout (``--humanml3d-repo`` or
@@ -157,6 +158,7 @@ def build_rows(quick: bool, repo: Optional[Path]) -> List[Dict[str, Any]]:
     sys.path.insert(0, str(HERE.parent / "tests"))
     from amass_synthetic import write_humanml3d_corpus
 
+    from dirinv._jobs import write_output
     from dirinv.humanml3d import _build
 
     n = 24 if quick else 200
@@ -174,16 +176,27 @@ def build_rows(quick: bool, repo: Optional[Path]) -> List[Dict[str, Any]]:
             humanml3d.features(j[:, :22])
             humanml3d.features(_build.swap_left_right(j)[:, :22])
         t_feat = time.perf_counter() - t0
+        done = [_build.row_file(r, out=work / "W", model=model) for r in rows]
         t0 = time.perf_counter()
-        res = humanml3d.build(amass, index, model, work / "H", workers=1, progress=False)
+        for d in done:
+            for o in d.outputs:
+                write_output(o, sync=False)
+        t_write = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        res = humanml3d.build(amass, index, model, work / "S", workers=1, progress=False)
+        t_synced = time.perf_counter() - t0
+        t0 = time.perf_counter()  # as their notebooks write: np.save, no fsync
+        res = humanml3d.build(amass, index, model, work / "H", workers=1, progress=False,
+                              sync=False)  # fmt: skip
         t_build = time.perf_counter() - t0
         assert not res.errors, res.errors[:3]
         vectors = res.frames
         row: Dict[str, Any] = {
             "row": "build", "mode": "legacy", "clips": len(rows), "frames": frames,
-            "vectors": vectors, "seconds": t_build, "read_fk_fps": frames / t_read,
+            "vectors": vectors, "seconds": t_build, "synced_seconds": t_synced,
+            "read_fk_fps": frames / t_read,
             "features_fps": 2 * frames / t_feat,
-            "write_stats_fps": 2 * frames / max(t_build - t_read - t_feat, 1e-9),
+            "write_fps": 2 * frames / t_write,
             "build_fps": frames / t_build,
         }  # fmt: skip
         one_core = FULL_FRAMES / row["build_fps"]
@@ -220,9 +233,10 @@ def main(argv: Optional[List[str]] = None) -> int:
         if r["row"] == "build":
             print(
                 f"build of {r['clips']} clips ({r['frames']} frames, {r['vectors']} vectors with "
-                f"mirrors): {r['seconds']:.2f} s, {r['build_fps']:,.0f} frames/s; stages: read+FK "
-                f"{r['read_fk_fps']:,.0f}, features {r['features_fps']:,.0f}, write+stats "
-                f"{r['write_stats_fps']:,.0f} frames/s; full build projected "
+                f"mirrors): {r['seconds']:.2f} s ({r['synced_seconds']:.2f} s with fsync), "
+                f"{r['build_fps']:,.0f} frames/s; stages: read+FK "
+                f"{r['read_fk_fps']:,.0f}, features {r['features_fps']:,.0f}, write "
+                f"{r['write_fps']:,.0f} frames/s; full build projected "
                 f"{r['projected_full_1_core_s'] / 60:.1f} min on 1 core, "
                 f"{r['projected_full_16_cores_s']:.0f} s on 16"
             )

@@ -327,7 +327,7 @@ def test_cli_folder_equals_the_python_api_for_any_workers(tmp_path, models, caps
         assert (tmp_path / "H" / rel).read_bytes() == (tmp_path / "C" / rel).read_bytes(), rel
     # --skip-existing: nothing is redone, Mean/Std come out the same bytes.
     before = (tmp_path / "C/Std.npy").read_bytes()
-    assert cli.main([*args, "--skip-existing", "--workers", "1"]) == 1
+    assert cli.main([*args, "--skip-existing", "--workers", "1", "--no-sync"]) == 1
     out = capsys.readouterr().out
     assert "0 rows written, 3 skipped" in out
     assert (tmp_path / "C/Std.npy").read_bytes() == before

@@ -317,7 +317,7 @@ def cmd_humanml3d_build(args: argparse.Namespace) -> int:
         res = hml3d_build(
             args.amass, args.index, args.model, args.out, humanact12=args.humanact12,
             mode=args.mode, workers=args.workers, scheduler=args.scheduler,
-            skip_existing=args.skip_existing, on_outcome=report,
+            skip_existing=args.skip_existing, sync=not args.no_sync, on_outcome=report,
         )  # fmt: skip
     except ValueError as e:
         print(f"error: {e}", file=sys.stderr)
@@ -481,6 +481,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--skip-existing",
         action="store_true",
         help="leave out rows whose files are whole (resumes a killed build)",
+    )
+    hb.add_argument(
+        "--no-sync",
+        action="store_true",
+        help="do not fsync each file (faster on slow disks; a kill still leaves whole files, a "
+        "power cut may leave empty ones, which --skip-existing redoes)",
     )
     _job_options(hb)
     hb.set_defaults(func=cmd_humanml3d_build)

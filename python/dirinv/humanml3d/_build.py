@@ -642,6 +642,7 @@ def build(
     workers: Optional[int] = None,
     scheduler: Optional[str] = None,
     skip_existing: bool = False,
+    sync: bool = True,
     progress: Union[bool, Progress, None] = None,
     on_outcome: Optional[Callable[[Outcome], None]] = None,
 ) -> BuildResult:
@@ -676,6 +677,11 @@ def build(
     skip_existing : bool
         Leave out rows whose six files are whole (resumes a killed build; every write is
         atomic). Their vectors still enter Mean/Std.
+    sync : bool
+        fsync every file before its row is reported (the corpus job's default). False is
+        faster where fsync is slow (six files a row): a killed build still leaves only whole
+        files, but a power cut can leave a name without its data, which ``skip_existing``
+        sees and redoes.
     progress : bool or Progress, optional
         A progress line on stderr (default: when stderr is a terminal).
     on_outcome : callable, optional
@@ -718,6 +724,7 @@ def build(
     job = Job(
         functools.partial(row_file, **options),
         functools.partial(row_targets, out=out_dir),
+        sync=sync,
         clean=[out_dir / d for d in FOLDERS],
     )
     if not isinstance(progress, Progress):
@@ -738,6 +745,6 @@ def build(
     mean = std = None
     if named:
         mean, std = mean_std([m for _, m in named])
-        write_output(Output(out_dir / "Mean.npy", mean))
-        write_output(Output(out_dir / "Std.npy", std))
+        write_output(Output(out_dir / "Mean.npy", mean), sync=sync)
+        write_output(Output(out_dir / "Std.npy", std), sync=sync)
     return BuildResult(out_dir, outcomes, mean, std, np.asarray(lengths))
