@@ -47,9 +47,12 @@ Where legacy differs from their code, on purpose: joints are computed in float64
 float32 inputs (theirs: in float32 by torch; the joints agree to float32 rounding) and stored
 as float32 (theirs: float64 arrays holding those float32 values); their yaw and bone
 rotations give NaN where they divide 0 by 0 (a vertical across vector, an exactly reversed
-bone), dirinv's never do (:mod:`dirinv.humanml3d`); Mean/Std sums in float64 in name order
-(theirs: in the order ``os.listdir`` gives); a clip that fails is reported with its row
-instead of printed and skipped, and a crop of fewer than 2 frames is an error.
+bone), dirinv's never do (:mod:`dirinv.humanml3d`), so a clip their Mean/Std leaves out
+for its NaN (HumanML3D's 007975 and its mirror) enters dirinv's; Mean/Std sums in float64 in
+name order (theirs: in the order ``os.listdir`` gives); a file with only
+``mocap_frame_rate`` (SMPL-X releases) is read (theirs: silently not converted, its rows then
+fail); a clip that fails is reported with its row instead of printed and skipped, and a
+crop of fewer than 2 frames or a negative ``start_frame`` is an error.
 
 ``mode="dim"`` keeps the layout and units and changes what legacy cannot: the root yaw about
 the clip's motion direction (``features(mode="dim")``); every clip resampled to exactly 20 fps
