@@ -351,13 +351,13 @@ def _pools(job: Job, todo: Todo, workers: int, emit: Emit) -> None:
     ctx = multiprocessing.get_context("spawn")
     left = list(todo)
     breaks: Dict[int, int] = {}
-    suspects: List[Tuple[int, Path]] = []
+    suspects: List[Tuple[int, Item]] = []
     while left:
         with cf.ProcessPoolExecutor(
             workers, mp_context=ctx, initializer=_init_worker, initargs=(job.threads,)
         ) as pool:
             futures = {pool.submit(run_one, job, i, p): (i, p) for i, p in left}
-            again: List[Tuple[int, Path]] = []
+            again: List[Tuple[int, Item]] = []
             for fut in cf.as_completed(futures):
                 i, p = futures[fut]
                 try:
