@@ -251,6 +251,7 @@ def _per_call(frames: int, min_time: float, calls: int = 200) -> Dict[str, float
     oq, ov, ot = np.empty_like(q), np.empty_like(v), np.empty_like(v)
     fq, fv, foq, fov = q.reshape(-1), v.reshape(-1), oq.reshape(-1), ov.reshape(-1)
     d = (1.0, 0.0, 0.0)
+    v1 = np.ascontiguousarray(v[:, 0])
     # canonicalize_with_vectors keeps the unprefixed names of the earlier harness runs.
     cases = {
         "out=": lambda: dirinv.canonicalize_with_vectors(q, v, up="z", out=(oq, ov)),
@@ -262,6 +263,14 @@ def _per_call(frames: int, min_time: float, calls: int = 200) -> Dict[str, float
         "to_invariant fresh": lambda: dirinv.to_invariant(qz, v, up="z"),
         "canonicalize out=": lambda: dirinv.canonicalize(q, up="z", out=oq),
         "canonicalize fresh": lambda: dirinv.canonicalize(q, up="z"),
+        # The other batch functions, in their one-vector-per-quaternion forms.
+        "yaw_angle": lambda: dirinv.yaw_angle(q, up="z"),
+        "yaw_quat": lambda: dirinv.yaw_quat(q, up="z"),
+        "clearance": lambda: dirinv.clearance(q, up="z"),
+        "to_invariant (T,4)+(T,3)": lambda: dirinv.to_invariant(q, v1, up="z"),
+        "rotate (T,4)+(T,3)": lambda: dirinv.rotate(q, v1),
+        "multiply": lambda: dirinv.multiply(q, q),
+        "np.add (T,3)": lambda: np.add(v1, v1),
     }
     res = {}
     for name, fn in cases.items():
@@ -320,7 +329,8 @@ def kernel_targets(
 def overhead(min_time: float) -> Dict[str, float]:
     """Microseconds per call at 1 and 1000 frames (f64, 24 vectors, Z-up, facing +X):
     canonicalize_with_vectors through the public API (out= / fresh) and the raw binding,
-    to_invariant (quat (T, 1, 4)) and canonicalize (out= / fresh)."""
+    to_invariant (quat (T, 1, 4)) and canonicalize (out= / fresh), the other batch
+    functions with one vector per quaternion, and ``np.add`` of (T, 3) arrays beside them."""
     return {**_per_call(1, min_time), **_per_call(1000, min_time)}
 
 
