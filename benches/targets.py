@@ -57,9 +57,10 @@ def check_targets(rows, gbs, ratio, ov, mem, kern, threads) -> List[dict]:
     )
     batch = {k[4:-3]: x for k, x in ov.items() if k.startswith("T=1 ") and "np.add" not in k}
     worst = max(batch, key=lambda k: batch[k])
+    add_us = ov.get("T=1 np.add (T,3) us", 0.0)
     add(
         "every batch function at T = 1 <= 3 us (issue 24, item 5)",
-        f"slowest: {worst} {batch[worst]:.2f} us (np.add {ov.get('T=1 np.add (T,3) us', 0):.2f} us)",
+        f"slowest: {worst} {batch[worst]:.2f} us (np.add {add_us:.2f} us)",
         batch[worst] <= 3,
     )
     extra = mem["extra_over_outputs_mb"]
