@@ -135,3 +135,23 @@ def test_quat_to_6d_is_a_deprecated_alias():
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         dirinv.quat_to_sixd(q)  # the new name does not warn
+
+
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_sign_continuous_core_pass_equals_the_numpy_one(dtype):
+    """The core's pass (C-contiguous float32/float64, time first) and the NumPy path (any
+    other layout or axis) give the same values and zero signs."""
+    rng = np.random.default_rng(5)
+    q = rng.normal(size=(300, 7, 4)).astype(dtype)
+    q[::17] *= -1
+    q[5, 2] = [0.0, -0.0, 0.0, -1.0]  # a flipped zero becomes -0.0
+    core = dirinv.sign_continuous(q)
+    strided = dirinv.sign_continuous(np.asfortranarray(q))  # the NumPy path
+    moved = dirinv.sign_continuous(np.ascontiguousarray(q.transpose(1, 0, 2)), axis=1)
+    for other in (strided, moved.transpose(1, 0, 2)):
+        np.testing.assert_array_equal(core, other)
+        assert np.array_equal(np.signbit(core), np.signbit(other))
+    assert core.dtype == dtype
+    assert (np.sum(core[1:] * core[:-1], axis=-1) >= 0).all() and (core[0, :, 3] >= 0).all()
+    sf = dirinv.sign_continuous(q[..., [3, 0, 1, 2]], scalar_first=True)
+    np.testing.assert_array_equal(sf[..., [1, 2, 3, 0]], core)

@@ -48,6 +48,8 @@ def parse_flag(value: Any, name: str = "scalar_first") -> bool:
 
 #: The values of ``on_invalid`` (batch functions) and ``invalid`` (searches, features).
 ON_INVALID = ("raise", "nan")
+#: The dtypes the core computes in natively.
+CORE_FLOATS = (np.dtype(np.float32), np.dtype(np.float64))
 INVALID = ("raise", "skip")
 
 
@@ -84,6 +86,12 @@ def parse_direction(direction: Any, what: str = "direction") -> Vector3:
     """
     if isinstance(direction, str):
         return parse_axis(direction, what)
+    if type(direction) is tuple and len(direction) == 3:
+        x, y, z = direction
+        if type(x) is float and type(y) is float and type(z) is float:
+            m = max(abs(x), abs(y), abs(z))  # NaN compares false: the general path says so
+            if 0.0 < m < math.inf:
+                return _unit(x / m, y / m, z / m)
     try:
         v = np.asarray(direction, dtype=np.float64)
     except (TypeError, ValueError):
@@ -98,8 +106,13 @@ def parse_direction(direction: Any, what: str = "direction") -> Vector3:
     if m == 0.0:
         raise ValueError(f"`{what}` must be a non-zero 3-vector, got {v.tolist()}.")
     v = v / m  # largest magnitude first: tiny or huge vectors must not under/overflow
-    n = math.sqrt(float(v @ v))
-    return (float(v[0] / n), float(v[1] / n), float(v[2] / n))
+    return _unit(float(v[0]), float(v[1]), float(v[2]))
+
+
+def _unit(x: float, y: float, z: float) -> Vector3:
+    """(x, y, z) over its norm, the one formula of both paths of :func:`parse_direction`."""
+    n = math.sqrt(x * x + y * y + z * z)
+    return (x / n, y / n, z / n)
 
 
 def float_array(x: Any, name: str, last: int) -> np.ndarray:

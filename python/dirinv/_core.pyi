@@ -41,6 +41,7 @@ __all__ = [
     "_kernels",
     "crc32",
     "first_bad_row",
+    "sign_continuous",
     "yaw_angle",
     "yaw_quat",
     "canonicalize",
@@ -101,6 +102,10 @@ def first_bad_row(a: npt.NDArray[Any], quat: bool) -> Optional[Tuple[int, str]]:
     """The first row (flat index over ``a.shape[:-1]``) of a C-contiguous float32/float64
     array holding NaN or infinity or, with ``quat``, all zeros: ``(row, "not finite" | "zero
     norm")``, or None; one pass, the GIL released for large arrays."""
+
+def sign_continuous(quat: npt.NDArray[Any], scalar_first: bool, out: npt.NDArray[Any]) -> None:
+    """``out`` = ``quat`` ((T, ..., 4), C-contiguous float32/float64, ``out`` alike) made
+    sign-continuous along its first axis, in one pass with the GIL released."""
 
 def crc32(data: npt.NDArray[np.uint8], value: int = 0) -> int:
     """``zlib.crc32`` of the bytes of a C-contiguous 1-D uint8 array, continuing from

@@ -19,7 +19,7 @@ import numpy as np
 
 from . import _core, _kinematics
 from ._batch import floats
-from ._conventions import Vector3, float_array, parse_direction, parse_flag, parse_up
+from ._conventions import CORE_FLOATS, Vector3, float_array, parse_direction, parse_flag, parse_up
 from ._files import atomic_savez, open_npz
 
 PathLike = Union[str, "Path"]
@@ -43,7 +43,7 @@ def _check_rows(a: np.ndarray, what: str, quat: bool) -> None:
     pass in the core for C-contiguous float32/float64 arrays, NumPy for the others."""
     if a.size == 0:
         return
-    if a.dtype in _CORE_DTYPES and a.flags.c_contiguous:
+    if a.dtype in CORE_FLOATS and a.flags.c_contiguous:
         found = _core.first_bad_row(a, quat)
         if found is None:
             return
@@ -64,9 +64,6 @@ def _check_rows(a: np.ndarray, what: str, quat: bool) -> None:
             f"{where} has zero norm; every joint rotation must be a non-zero quaternion."
         )
     raise ValueError(f"{where} is not finite (NaN or infinity).")
-
-
-_CORE_DTYPES = (np.dtype(np.float32), np.dtype(np.float64))
 
 
 @dataclasses.dataclass(eq=False)

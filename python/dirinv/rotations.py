@@ -25,7 +25,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._conventions import float_array, from_xyzw, to_xyzw
+from . import _core
+from ._conventions import CORE_FLOATS, float_array, from_xyzw, to_xyzw
 
 __all__ = [
     "axis_angle_to_quat",
@@ -51,7 +52,15 @@ def _first_bad(mask: ArrayLike) -> str:
 
 
 def _check_finite(arr: FloatArray, name: str) -> None:
-    """Raise ``ValueError`` naming the first non-finite row of ``arr`` (rows = last axis)."""
+    """Raise ``ValueError`` naming the first non-finite row of ``arr`` (rows = last axis):
+    one core pass for C-contiguous float32/float64 arrays, NumPy for the others."""
+    if arr.ndim and arr.dtype in CORE_FLOATS and arr.flags.c_contiguous:
+        found = _core.first_bad_row(arr, False)
+        if found is not None:
+            idx = np.unravel_index(found[0], arr.shape[:-1])
+            where = "[" + ", ".join(str(int(i)) for i in idx) + "]" if idx else ""
+            raise ValueError(f"{name}{where} is not finite (NaN or infinity).")
+        return
     bad = ~np.isfinite(arr).all(axis=-1)
     if bad.any():
         raise ValueError(f"{name}{_first_bad(bad)} is not finite (NaN or infinity).")
@@ -110,6 +119,10 @@ def sign_continuous(quat: Any, axis: int = 0, *, scalar_first: bool = False) -> 
         )
     _check_finite(q, "quat")
     ax = axis % nb
+    if ax == 0 and q.dtype in CORE_FLOATS and q.flags.c_contiguous and q.shape[0]:
+        res: FloatArray = np.empty_like(q)  # the core's one pass in memory order
+        _core.sign_continuous(q, bool(scalar_first), res)
+        return res
     qm = np.moveaxis(q, ax, 0)
     if qm.shape[0] == 0:
         empty: FloatArray = q.copy()

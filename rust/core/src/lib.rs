@@ -17,6 +17,7 @@ mod par;
 pub mod real;
 pub mod rows;
 pub mod search;
+pub mod signs;
 mod vec3;
 pub mod yaw;
 

@@ -21,6 +21,7 @@ mod interrupt;
 mod kernel;
 mod rows;
 mod search;
+mod signs;
 mod yaw;
 
 create_exception!(
@@ -155,5 +156,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     humanml3d::register(m)?;
     crc::register(m)?;
     rows::register(m)?;
+    signs::register(m)?;
     Ok(())
 }
