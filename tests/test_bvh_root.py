@@ -150,6 +150,11 @@ def test_bandai_bodies_hang_under_hips(path):
     up = dirinv.up_in_root(body.root_quat)
     tilt = np.degrees(np.arcsin(np.abs(up @ np.array(body.facing))))
     assert np.median(tilt) < 15 and tilt.max() < 45
+    # So is the lateral axis: their rest pose lays every bone along +X (left-right along
+    # the spine), so the axes come from the clip's mean pose instead.
+    side = np.degrees(np.arcsin(np.abs(up @ np.array(body.lateral))))
+    assert np.median(side) < 15
+    assert abs(np.dot(body.facing, body.lateral)) < 1e-12
     if "turn" in path.stem:
         yaw = np.unwrap(dirinv.yaw_angle(body.root_quat, body.facing))
         assert np.degrees(np.ptp(yaw)) > 60

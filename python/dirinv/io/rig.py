@@ -31,6 +31,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 import numpy as np
 
 from .._conventions import AXES, Vector3, parse_direction
+from .._quat import conjugate, rotate, up_in_root
 from ..motion import Motion
 
 __all__ = ["infer_facing", "resolve_facing"]
@@ -126,12 +127,17 @@ def infer_facing(motion: Motion) -> Tuple[Optional[Vector3], Optional[Vector3]]:
     the left/right pairs of hips, legs, shoulders and arms (found by name; all pairs when
     none of those); ``facing`` = normalise(up_rest x lateral), where up_rest is the file's
     vertical if the spine (root to head, or neck, chest, spine) is within 45 degrees of it,
-    else the spine. See :mod:`dirinv.io.rig` for the name rules.
+    else the spine. See :mod:`dirinv.io.rig` for the name rules. A rest pose whose
+    left-right axis lies within 60 degrees of its spine (a rig whose bones all point one
+    way until its rotations pose it, as Bandai Namco's) is no guide: the same rules then
+    run on the clip's mean pose in the root frame, with the mean world vertical seen from
+    the root as "up" (lateral made perpendicular to it).
 
     Parameters
     ----------
     motion : Motion
-        Only its joint names, ``offsets``, ``parents`` and ``up`` are read.
+        Its joint names, ``offsets``, ``parents`` and ``up``; its frames only for a
+        degenerate rest pose.
 
     Returns
     -------
@@ -150,21 +156,47 @@ def infer_facing(motion: Motion) -> Tuple[Optional[Vector3], Optional[Vector3]]:
     >>> infer_facing(m)
     ((0.0, 0.0, 1.0), (-1.0, 0.0, 0.0))
     """
-    rest = motion.rest_positions()
-    pairs = _lr_pairs(motion.joint_names)
+    names = motion.joint_names
+    axes = _axes(names, motion.rest_positions(), _vertical(motion))
+    if axes[2] and motion.num_frames:
+        # A rest pose whose left-right axis runs along its spine (Bandai Namco's rig: every
+        # bone along +X until the rotations pose it) says nothing: the clip's own mean
+        # pose, in the root's frame, with the mean world vertical seen from the root.
+        gp = motion.global_positions()
+        inv = conjugate(np.asarray(motion.root_quat, dtype=np.float64))
+        pose = rotate(inv[:, None], gp - gp[:, :1]).mean(axis=0)
+        up = _unit(up_in_root(motion.root_quat, up=motion.up).mean(axis=0))
+        if up is not None:
+            posed = _axes(names, pose, up, fixed_up=True)
+            if posed[1] is not None and not posed[2]:
+                axes = posed
+    f, lat, _ = axes
+    return (None if f is None else _clean(f)), (None if lat is None else _clean(lat))
+
+
+def _axes(
+    names: Sequence[str], pos: np.ndarray, vertical: np.ndarray, fixed_up: bool = False
+) -> Tuple[Optional[np.ndarray], Optional[np.ndarray], bool]:
+    """(facing, lateral, degenerate) of joint positions ``pos`` (J, 3) in the root frame by
+    the rules of :func:`infer_facing`; ``degenerate`` when the left-right axis is within 60
+    degrees of the spine. ``fixed_up``: ``vertical`` is the up direction whatever the spine."""
+    pairs = _lr_pairs(names)
     use = [p for p in pairs if _LIMB.search(p[2])] or pairs
     if not use:
-        return None, None
-    lat = _unit(np.sum([rest[rgt] - rest[lft] for lft, rgt, _ in use], axis=0))
+        return None, None, False
+    lat = _unit(np.sum([pos[rgt] - pos[lft] for lft, rgt, _ in use], axis=0))
     if lat is None:
-        return None, None
-    spine = _rest_spine(motion.joint_names, rest, pairs)
+        return None, None, False
+    spine = _rest_spine(names, pos, pairs)
     if spine is None:
-        return None, _clean(lat)
-    f = _unit(np.cross(_rest_up(_vertical(motion), spine), lat))
-    if f is None:
-        return None, _clean(lat)
-    return _clean(f), _clean(lat)
+        return None, lat, False
+    degenerate = abs(float(lat @ spine)) > math.cos(math.radians(60.0))
+    up = vertical if fixed_up else _rest_up(vertical, spine)
+    if fixed_up:  # horizontal in the mean: off the up direction
+        lat = _unit(lat - float(lat @ up) * up)
+        if lat is None:
+            return None, None, True
+    return _unit(np.cross(up, lat)), lat, degenerate
 
 
 def _perpendicular(f: np.ndarray, hint: Optional[Vector3], vertical: np.ndarray) -> np.ndarray:
