@@ -42,6 +42,9 @@ __all__ = [
     "crc32",
     "first_bad_row",
     "sign_continuous",
+    "yaw_small",
+    "yaw_vectors_small",
+    "quat_small",
     "yaw_angle",
     "yaw_quat",
     "canonicalize",
@@ -106,6 +109,41 @@ def first_bad_row(a: npt.NDArray[Any], quat: bool) -> Optional[Tuple[int, str]]:
 def sign_continuous(quat: npt.NDArray[Any], scalar_first: bool, out: npt.NDArray[Any]) -> None:
     """``out`` = ``quat`` ((T, ..., 4), C-contiguous float32/float64, ``out`` alike) made
     sign-continuous along its first axis, in one pass with the GIL released."""
+
+def yaw_small(
+    op: int,
+    quat: Any,
+    direction: Any,
+    up: Any,
+    scalar_first: Any,
+    out: Any,
+    on_invalid: Any,
+) -> Any:
+    """``yaw_angle``/``yaw_quat``/``canonicalize``/``clearance`` (``op`` 0-3) of a small
+    C-contiguous float32/float64 array in plain form (axis-name direction, ``up`` None, "y"
+    or "z", bool ``scalar_first``, ``on_invalid`` "raise"/"nan", ``out`` None or the right
+    array apart from ``quat``), or None for the Python path (anything else, a bad row)."""
+
+def yaw_vectors_small(
+    op: int,
+    quat: Any,
+    vectors: Any,
+    direction: Any,
+    up: Any,
+    scalar_first: Any,
+    out: Any,
+    on_invalid: Any,
+) -> Any:
+    """``to_invariant`` (``op`` 0) or ``canonicalize_with_vectors`` (``op`` 1, a pair of
+    arrays) of small arrays of one dtype in plain form (``out`` None or the right arrays
+    apart from the inputs); None for the Python path."""
+
+def quat_small(
+    op: int, a: Any, b: Any, scalar_first: Any, out: Any, on_invalid: Any
+) -> Optional[npt.NDArray[Any]]:
+    """``rotate(a, b)`` (``op`` 0) or ``multiply(a, b)`` (``op`` 1) of small arrays of one
+    dtype in plain form (bool ``scalar_first``, ``out`` None or the right array apart from
+    the inputs); None for the Python path."""
 
 def crc32(data: npt.NDArray[np.uint8], value: int = 0) -> int:
     """``zlib.crc32`` of the bytes of a C-contiguous 1-D uint8 array, continuing from

@@ -25,6 +25,9 @@ from ._conventions import (
 
 __all__ = ["multiply", "rotate", "up_in_root"]
 
+#: The operations of ``_core.quat_small``, the core's path for calls of a few rows in
+#: plain form (bool ``scalar_first``, "raise"/"nan"); None for anything else.
+_ROTATE, _MULTIPLY = 0, 1
 #: ``on_invalid`` spellings parsed once (the general path gives the errors).
 _POLICY = {"raise": "raise", "nan": "nan"}
 
@@ -64,6 +67,10 @@ def multiply(
     >>> np.round(dirinv.multiply(z90, z90), 12).tolist()   # 180 deg about Z
     [0.0, 0.0, 1.0, 0.0]
     """
+    if type(a) is np.ndarray and type(b) is np.ndarray:  # a few rows: the call in the core
+        r = _core.quat_small(_MULTIPLY, a, b, scalar_first, out, on_invalid)
+        if r is not None:
+            return r
     qa = floats(a, "a", 4)
     qb = floats(b, "b", 4)
     dtype = qa.dtype if qa.dtype is qb.dtype else result_dtype(qa, qb)
@@ -126,6 +133,10 @@ def rotate(
     >>> np.round(dirinv.rotate(z90, [1.0, 0.0, 0.0]), 12).tolist()
     [0.0, 1.0, 0.0]
     """
+    if type(quat) is np.ndarray and type(vectors) is np.ndarray:
+        r = _core.quat_small(_ROTATE, quat, vectors, scalar_first, out, on_invalid)
+        if r is not None:
+            return r
     q = floats(quat, "quat", 4)
     v = floats(vectors, "vectors", 3)
     policy = _POLICY.get(on_invalid) if type(on_invalid) is str else None

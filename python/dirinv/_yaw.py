@@ -58,6 +58,14 @@ __all__ = [
 _PARSED: Dict[Tuple[str, Optional[str], bool, str], Tuple[Vector3, str, bool, str]] = {}
 _MAX_PARSED = 64
 
+#: The operations of ``_core.yaw_small``, the core's path for small calls in plain form
+#: (axis-name direction, ``up`` None/"y"/"z", bool ``scalar_first``, ``out`` None or the
+#: right array apart from the input): it returns None for anything else, and for bad
+#: rows, which the Python path then names.
+_YAW_ANGLE, _YAW_QUAT, _CANONICALIZE, _CLEARANCE = 0, 1, 2, 3
+#: The operations of ``_core.yaw_vectors_small``, the same path for the vector functions.
+_TO_INVARIANT, _WITH_VECTORS = 0, 1
+
 
 def _setup(
     quat: Any, direction: Any, up: Any, scalar_first: Any, on_invalid: Any
@@ -163,6 +171,10 @@ def yaw_angle(
     >>> round(float(dirinv.yaw_angle(q)), 6)
     -0.5
     """
+    if type(quat) is np.ndarray:  # a few frames in plain form: the whole call in the core
+        r = _core.yaw_small(_YAW_ANGLE, quat, direction, up, scalar_first, out, on_invalid)
+        if r is not None:
+            return r
     return _rows_call(_core.yaw_angle, quat, direction, up, scalar_first, 0, out, on_invalid)
 
 
@@ -199,6 +211,11 @@ def yaw_quat(
     >>> np.round(dirinv.yaw_quat(q), 6).tolist()   # -0.5 rad about +Y
     [0.0, -0.247404, 0.0, 0.968912]
     """
+    if type(quat) is np.ndarray:
+        r = _core.yaw_small(_YAW_QUAT, quat, direction, up, scalar_first, out, on_invalid)
+        if r is not None:
+            fast: np.ndarray = r
+            return fast
     res: np.ndarray = _rows_call(
         _core.yaw_quat, quat, direction, up, scalar_first, 4, out, on_invalid
     )
@@ -238,6 +255,11 @@ def canonicalize(
     >>> np.round(dirinv.canonicalize(q), 12).tolist()
     [0.0, 0.0, 0.0, 1.0]
     """
+    if type(quat) is np.ndarray:
+        r = _core.yaw_small(_CANONICALIZE, quat, direction, up, scalar_first, out, on_invalid)
+        if r is not None:
+            fast: np.ndarray = r
+            return fast
     res: np.ndarray = _rows_call(
         _core.canonicalize, quat, direction, up, scalar_first, 4, out, on_invalid
     )
@@ -278,6 +300,10 @@ def clearance(
     >>> [round(float(a), 6) for a in c]   # X is (up to rounding) vertical, Z horizontal
     [0.0, 1.570796]
     """
+    if type(quat) is np.ndarray:
+        r = _core.yaw_small(_CLEARANCE, quat, direction, up, scalar_first, out, on_invalid)
+        if r is not None:
+            return r
     return _rows_call(_core.clearance, quat, direction, up, scalar_first, 0, out, on_invalid)
 
 
@@ -319,6 +345,13 @@ def to_invariant(
     >>> np.round(dirinv.to_invariant(q, ahead), 12).tolist()
     [1.0, 0.0, 0.0]
     """
+    if type(quat) is np.ndarray:  # a few frames in plain form: the whole call in the core
+        r = _core.yaw_vectors_small(
+            _TO_INVARIANT, quat, vectors, direction, up, scalar_first, out, on_invalid
+        )
+        if r is not None:
+            res0: np.ndarray = r
+            return res0
     q, d, up, sf, _, policy = _setup(quat, direction, up, scalar_first, on_invalid)
     v = floats(vectors, "vectors", 3)
     dtype = q.dtype if q.dtype is v.dtype else result_dtype(q, v)
@@ -371,6 +404,13 @@ def canonicalize_with_vectors(
     >>> np.round(g0, 12).tolist(), np.round(v0, 12).tolist()
     ([[0.0, 0.0, 0.0, 1.0]], [[[1.0, 0.0, 0.0]]])
     """
+    if type(quat) is np.ndarray:  # a few frames in plain form: the whole call in the core
+        r = _core.yaw_vectors_small(
+            _WITH_VECTORS, quat, vectors, direction, up, scalar_first, out, on_invalid
+        )
+        if r is not None:
+            pair: Tuple[np.ndarray, np.ndarray] = r
+            return pair
     q, d, up, sf, _, policy = _setup(quat, direction, up, scalar_first, on_invalid)
     v = floats(vectors, "vectors", 3)
     batch = q.shape[:-1]

@@ -22,6 +22,7 @@ mod kernel;
 mod rows;
 mod search;
 mod signs;
+mod small;
 mod yaw;
 
 create_exception!(
@@ -157,5 +158,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     crc::register(m)?;
     rows::register(m)?;
     signs::register(m)?;
+    small::register(m)?;
     Ok(())
 }
