@@ -17,13 +17,20 @@ Two paths, chosen per call:
 - **pure torch** (:mod:`dirinv.torch._pure`), for any other device (CUDA, ...), tensors
   that require grad under grad mode, float16/bfloat16 (computed in float32) and code being
   traced by ``torch.compile``: the same math and guards as the core, batched, with finite
-  gradients on singular frames. Rows are checked as in the NumPy API (zero-norm and
-  non-finite rows named by index); on CUDA that check reads one flag back to the host (one
-  synchronisation per call).
+  gradients on singular frames. With ``on_invalid="raise"`` rows are checked as in the NumPy
+  API on the CPU (zero-norm and non-finite rows named by index, ``ValueError``). On any other
+  device, and under ``torch.compile``, the check is ``torch._assert_async`` on the device:
+  nothing is read back to the host (no ``.item()``, ``bool(tensor)``, ``nonzero``), so a call
+  neither synchronises nor breaks a CUDA graph capture or a ``fullgraph=True`` compile; a
+  bad row then fails with a ``RuntimeError`` that names the argument, not the row.
+  ``on_invalid="nan"`` checks nothing and gives NaN rows.
 
-``direction="auto"``, ``"exact"`` and ``"grid"`` run the motion-direction search on a CPU
-NumPy copy of the quaternions (all rows as one clip); :func:`motion_direction` does the same
-and returns the NumPy API's :class:`dirinv.MotionDirection`.
+Host reads that remain, by request only: ``direction="auto"``, ``"exact"`` and ``"grid"``
+(a search on the CPU) and a ``direction`` given as a tensor (read once); pass the search's
+result (a :class:`dirinv.MotionDirection` or a tuple) inside a training loop.
+
+The searches run on a CPU NumPy copy of the quaternions (all rows as one clip);
+:func:`motion_direction` does the same and returns the NumPy API's :class:`dirinv.MotionDirection`.
 
 Examples
 --------

@@ -98,8 +98,12 @@ def yaw_angle(
     out : Tensor, shape (...), optional
         Written in place (contiguous, dtype and device of the result).
     on_invalid : {"raise", "nan"}
-        Bad rows (NaN, infinity, zero norm) raise ``ValueError`` naming the first, or give
-        NaN output rows (a bad quaternion: all of its outputs; a bad vector: that vector).
+        Bad rows (NaN, infinity, zero norm) raise, or give NaN output rows (a bad
+        quaternion: all of its outputs; a bad vector: that vector). "raise" on the CPU is
+        the NumPy API's ``ValueError`` naming the first bad row; on another device (CUDA)
+        and under ``torch.compile`` it is a device-side ``torch._assert_async`` (no host
+        synchronisation; a ``RuntimeError`` naming the argument, on CUDA at the next
+        synchronisation).
 
     Returns
     -------

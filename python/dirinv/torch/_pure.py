@@ -1,4 +1,4 @@
-"""The yaw math in pure torch: any device, autograd, ``torch.compile`` and TorchScript.
+"""The yaw math in pure torch: any device, autograd and ``torch.compile(fullgraph=True)``.
 
 The same arithmetic as the Rust core (``rust/core/src/yaw.rs``), written as batched tensor
 expressions with no loop over frames. Every kernel takes unchecked float tensors and the
@@ -220,12 +220,14 @@ def rotate(q: Tensor, v: Tensor, scalar_first: bool) -> Tensor:
 def _yaw_rotate(c: Tensor, s: Tensor, v: Tensor, z_up: bool) -> Tensor:
     """``v`` (..., 3) rotated about +up by the angle of (c, s) (shape (..., 1)), broadcasting.
 
-    With no gradient to record, the components are written straight into one output (no
-    temporaries: this is the memory-bound part of the work); under autograd, functionally.
+    Eagerly with no gradient to record, the components are written straight into one output
+    (no temporaries: this is the memory-bound part of the work); under autograd or while
+    ``torch.compile`` traces (dynamo takes no ``out=`` into a strided view; inductor fuses
+    the functional form into one loop anyway), functionally.
     """
     vx, vy, vz = v[..., 0:1], v[..., 1:2], v[..., 2:3]
     grad = torch.is_grad_enabled() and (v.requires_grad or c.requires_grad or s.requires_grad)
-    if grad:
+    if grad or torch.compiler.is_compiling():
         if z_up:
             ox, oy = c * vx - s * vy, s * vx + c * vy
             return torch.cat([ox, oy, vz.expand(ox.shape)], -1)

@@ -2,7 +2,7 @@
 
 A call goes through the Rust core (:mod:`dirinv.torch._core_path`) when every tensor is on
 the CPU in a dtype NumPy holds, none needs a gradient (``requires_grad`` under grad mode) and
-no ``torch.compile``/TorchScript tracing is running; otherwise through the pure-torch math
+no ``torch.compile`` tracing is running; otherwise through the pure-torch math
 (:mod:`dirinv.torch._pure`), whose inputs, outputs and rows are checked here with the
 messages of the NumPy API (:mod:`dirinv._batch`).
 
@@ -35,6 +35,7 @@ __all__ = [
     "direction_of",
     "check_out",
     "check_rows",
+    "device_side",
     "deliver",
 ]
 
@@ -182,11 +183,24 @@ def nan_where(res: Tensor, bad: Tensor, rows: bool = True) -> Tensor:
     return torch.where(mask, torch.full_like(res, math.nan), res)
 
 
-def check_rows(t: Tensor, name: str, quaternion: bool) -> None:
-    """Raises the NumPy API's ``ValueError`` naming the first non-finite row of ``t`` (and,
-    for quaternions, the first zero one) by its index, ``quat[3, 7] has zero norm``.
+def device_side(t: Tensor) -> bool:
+    """True when rows of ``t`` are checked on its device (no value read back to the host): a
+    tensor that is not on the CPU, or any tensor while ``torch.compile`` traces the call."""
+    return t.device.type != "cpu" or _tracing()
 
-    One reduction to a single flag, read on the host: on CUDA that is one synchronisation.
+
+def check_rows(t: Tensor, name: str, quaternion: bool) -> None:
+    """Raises when a row of ``t`` is not finite (or, for quaternions, is zero).
+
+    - On the CPU, eagerly: the NumPy API's ``ValueError`` naming the first bad row by its
+      index, ``quat[3, 7] has zero norm`` (the flag is read on the host, which costs nothing
+      there).
+    - On any other device (CUDA, ...) and under ``torch.compile``: one reduction to a flag
+      and ``torch._assert_async`` on it, queued on the device like any other kernel; no value
+      is read back, so the call does not synchronise and can be captured in a CUDA graph or
+      compiled with ``fullgraph=True``. A bad row fails the stream with a ``RuntimeError``
+      naming the argument (on CUDA, at the next synchronisation, as a device assert) instead
+      of the row; ``on_invalid="nan"`` is the mode to use where rows can be bad.
     """
     with torch.no_grad():
         flat = t.reshape(-1, t.shape[-1])
@@ -194,6 +208,14 @@ def check_rows(t: Tensor, name: str, quaternion: bool) -> None:
         bad = ~finite
         if quaternion:
             bad = bad | (flat == 0).all(-1)
+        if device_side(t):
+            what = "finite, non-zero quaternion" if quaternion else "finite vector"
+            torch._assert_async(
+                ~bad.any(),
+                f"every row of `{name}` must be a {what} (on_invalid='raise'; "
+                "on_invalid='nan' gives NaN rows instead)",
+            )
+            return
         if not bool(bad.any()):
             return
         row = int(bad.nonzero()[0, 0])
