@@ -1,7 +1,8 @@
 """dirinv.torch: the core path (CPU tensors, no grad) equals the NumPy API bitwise, the
 pure-torch path (autograd, other devices, torch.compile) equals the core to 1e-12 / 1e-5,
 gradients are right and finite on singular frames, errors are the NumPy API's, and the
-IsaacGym-family drop-ins equal their formulas (written here from their definitions)."""
+IsaacGym-family drop-ins equal their formulas (written here from their definitions; element
+for element, signed zeros included, in test_torch_dropins.py)."""
 
 from __future__ import annotations
 
@@ -492,7 +493,9 @@ def test_drop_ins_with_a_motion_direction():
     r = (0.3, -0.2, 0.9)
     theta = dt.yaw_angle(q, r, up="z")
     assert angle_distance(dt.calc_heading(q, r).numpy(), -theta.numpy()).max() < 1e-12
-    assert torch.equal(dt.calc_heading_quat_inv(q, r), dt.yaw_quat(q, r, up="z"))
+    # The rotation of yaw_quat, with their zeros' signs: (-0, -0, s, c) where yaw_quat has +0.
+    inv = dt.calc_heading_quat_inv(q, r)
+    assert ((inv - dt.yaw_quat(q, r, up="z")).abs().max()) < 1e-12
     prod = dt.multiply(dt.calc_heading_quat(q, r), dt.calc_heading_quat_inv(q, r))
     assert (
         prod.abs() - torch.tensor([0.0, 0.0, 0.0, 1.0], dtype=torch.float64)

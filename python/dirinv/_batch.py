@@ -22,7 +22,7 @@ from ._conventions import float_array
 Shape = Tuple[int, ...]
 _F32, _F64 = np.dtype(np.float32), np.dtype(np.float64)
 #: Inputs of the core whose rows are vectors (the others hold quaternions).
-_VECTOR_ARGS = ("vectors", "root_pos", "local_pos", "offsets")
+_VECTOR_ARGS = ("vectors", "vec", "root_pos", "local_pos", "offsets")
 
 
 def floats(x: Any, name: str, last: int) -> np.ndarray:

@@ -4,9 +4,13 @@
 :func:`yaw_quat`, :func:`canonicalize`, :func:`clearance`, :func:`rotate`, :func:`multiply`,
 :func:`to_invariant`, :func:`canonicalize_with_vectors` and :func:`motion_direction` with
 the names, conventions (``up``, ``scalar_first``, ``direction``), defaults, broadcasting and
-error messages of :mod:`dirinv`, and the IsaacGym family's heading helpers as drop-ins
-(:mod:`dirinv.torch.isaacgym`: :func:`calc_heading`, :func:`calc_heading_quat`,
-:func:`calc_heading_quat_inv`). Results keep the input's dtype and device.
+error messages of :mod:`dirinv`, and drop-ins that give the originals' outputs element for
+element (signed zeros included) with a guard on singular frames and a ``direction=``:
+:mod:`dirinv.torch.isaacgym` (IsaacGymEnvs, ASE, PHC, MimicKit: :func:`calc_heading`,
+:func:`calc_heading_quat`, :func:`calc_heading_quat_inv`, also exported here),
+:mod:`dirinv.torch.protomotions` (the same with ProtoMotions' ``w_last``) and
+:mod:`dirinv.torch.isaaclab` (IsaacLab 2 and 3: ``yaw_quat``, which returns the yaw, and
+``quat_apply_yaw``). Results keep the input's dtype and device.
 
 Two paths, chosen per call:
 
@@ -52,6 +56,7 @@ except ImportError as e:
         "https://pytorch.org)."
     ) from e
 
+from . import isaacgym, isaaclab, protomotions
 from ._api import (
     canonicalize,
     canonicalize_with_vectors,
@@ -78,4 +83,7 @@ __all__ = [
     "calc_heading",
     "calc_heading_quat",
     "calc_heading_quat_inv",
+    "isaacgym",
+    "isaaclab",
+    "protomotions",
 ]
