@@ -120,3 +120,35 @@ def read_shared_walk():
     if not path.is_file():
         pytest.skip("../shared/data/deepmimic is absent")
     return dirinv.read_deepmimic(path)
+
+
+def torch_calls(mode):
+    """Every function and drop-in of dirinv.torch (but motion_direction, a search on the CPU)
+    with ``on_invalid=mode``, as a function of (q (N, 4), v (N, 3), vj (N, 2, 3)), by name.
+    Conventions and directions vary across the calls; the direction vectors are literals, as
+    in a training loop's code (a float that dynamo reads from outside the compiled function
+    is traced symbolically under ``dynamic=True``). Needs torch (imported here)."""
+    import dirinv.torch as dt
+    from dirinv.torch import isaaclab, protomotions
+
+    kw = {"on_invalid": mode}
+    return {
+        "yaw_angle": lambda q, v, vj: dt.yaw_angle(q, (0.3, -0.2, 0.9), up="z", **kw),
+        "yaw_quat": lambda q, v, vj: dt.yaw_quat(q, "x", **kw),
+        "canonicalize": lambda q, v, vj: dt.canonicalize(q, "-z", scalar_first=True, **kw),
+        "clearance": lambda q, v, vj: dt.clearance(q, (1.0, 2.0, -3.0), **kw),
+        "rotate": lambda q, v, vj: dt.rotate(q, v, **kw),
+        "multiply": lambda q, v, vj: dt.multiply(q, q.flip(0), **kw),
+        "to_invariant": lambda q, v, vj: dt.to_invariant(q[:, None], vj, up="z", **kw),
+        "canonicalize_with_vectors": lambda q, v, vj: dt.canonicalize_with_vectors(q, vj, **kw),
+        "calc_heading": lambda q, v, vj: dt.calc_heading(q, **kw),
+        "calc_heading_quat": lambda q, v, vj: dt.calc_heading_quat(q, (0.3, -0.2, 0.9), **kw),
+        "calc_heading_quat_inv": lambda q, v, vj: dt.calc_heading_quat_inv(q, up="y", **kw),
+        "protomotions.calc_heading_quat_inv": lambda q, v, vj: protomotions.calc_heading_quat_inv(
+            q, True, **kw
+        ),
+        "isaaclab.yaw_quat": lambda q, v, vj: isaaclab.yaw_quat(q, scalar_first=True, **kw),
+        "isaaclab.quat_apply_yaw": lambda q, v, vj: isaaclab.quat_apply_yaw(
+            q, v, (-0.05, 1.0, 0.02), **kw
+        ),
+    }

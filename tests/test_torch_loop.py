@@ -13,6 +13,7 @@ import pytest
 
 torch = pytest.importorskip("torch", reason="dirinv.torch needs PyTorch (pip install torch)")
 
+from helpers import torch_calls  # noqa: E402
 from torch.overrides import TorchFunctionMode  # noqa: E402
 
 import dirinv.torch as dt  # noqa: E402
@@ -22,26 +23,6 @@ CUDA = pytest.mark.skipif(not torch.cuda.is_available(), reason="no CUDA device 
 MODES = ["raise", "nan"]
 #: Calls that read a tensor's value on the host (each one a synchronisation on CUDA).
 SYNCS = {"__bool__", "item", "nonzero", "tolist", "cpu", "numpy", "__int__", "__float__"}
-DIRECTION = (0.3, -0.2, 0.9)
-
-
-def _calls(mode):
-    """Every dirinv.torch function (but motion_direction, a CPU search by definition) as a
-    function of (q (N, 4), v (N, 3), vj (N, 2, 3))."""
-    kw = {"on_invalid": mode}
-    return {
-        "yaw_angle": lambda q, v, vj: dt.yaw_angle(q, DIRECTION, up="z", **kw),
-        "yaw_quat": lambda q, v, vj: dt.yaw_quat(q, "x", **kw),
-        "canonicalize": lambda q, v, vj: dt.canonicalize(q, "-z", scalar_first=True, **kw),
-        "clearance": lambda q, v, vj: dt.clearance(q, DIRECTION, **kw),
-        "rotate": lambda q, v, vj: dt.rotate(q, v, **kw),
-        "multiply": lambda q, v, vj: dt.multiply(q, q.flip(0), **kw),
-        "to_invariant": lambda q, v, vj: dt.to_invariant(q[:, None], vj, up="z", **kw),
-        "canonicalize_with_vectors": lambda q, v, vj: dt.canonicalize_with_vectors(q, vj, **kw),
-        "calc_heading": lambda q, v, vj: dt.calc_heading(q),
-        "calc_heading_quat": lambda q, v, vj: dt.calc_heading_quat(q, DIRECTION),
-        "calc_heading_quat_inv": lambda q, v, vj: dt.calc_heading_quat_inv(q),
-    }
 
 
 class SyncSpy(TorchFunctionMode):
@@ -69,13 +50,13 @@ def test_no_host_read_on_a_device(mode):
     # Meta tensors have no data: a host read of one fails, so these calls running through
     # proves the device path reads nothing back; the spy shows no sync primitive was called.
     q, v, vj = _inputs("meta")
-    for name, fn in _calls(mode).items():
+    for name, fn in torch_calls(mode).items():
         with SyncSpy() as spy:
             res = fn(q, v, vj)
         for t in res if isinstance(res, tuple) else (res,):
             assert t.device.type == "meta", name
         assert not SYNCS & set(spy.seen), (name, sorted(SYNCS & set(spy.seen)))
-        assert "_assert_async" in spy.seen or mode == "nan" or name.startswith("calc_"), name
+        assert ("_assert_async" in spy.seen) == (mode == "raise"), name
 
 
 def test_the_cpu_check_reads_the_host_and_names_the_row():
@@ -115,7 +96,7 @@ def test_the_device_check_raises_naming_the_argument(monkeypatch, call, name):
 @pytest.mark.parametrize("mode", MODES)
 def test_cuda_calls_do_not_synchronise(mode):
     q, v, vj = _inputs("cuda", 64)
-    calls = _calls(mode)
+    calls = torch_calls(mode)
     for fn in calls.values():
         fn(q, v, vj)  # warm up: allocator, kernels
     torch.cuda.synchronize()
@@ -132,7 +113,7 @@ def test_cuda_calls_do_not_synchronise(mode):
 @pytest.mark.parametrize("mode", MODES)
 def test_cuda_graph_capture_replays_every_function(mode):
     q, v, vj = _inputs("cuda", 64)
-    for name, fn in _calls(mode).items():
+    for name, fn in torch_calls(mode).items():
         want = fn(q, v, vj)
         stream = torch.cuda.Stream()
         stream.wait_stream(torch.cuda.current_stream())

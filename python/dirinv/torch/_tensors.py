@@ -25,7 +25,7 @@ from torch import Tensor
 
 from .._batch import raise_row_error
 from .._conventions import ON_INVALID, float_array, parse_choice, parse_flag, parse_up
-from .._direction import parse_direction_spec, resolve_direction
+from .._direction import KEYWORDS, parse_direction_spec, resolve_direction
 
 __all__ = [
     "use_core",
@@ -118,7 +118,16 @@ def direction_of(
     """``(r, head)``: the unit root-frame direction that ``direction`` names (a search over a
     CPU NumPy copy of ``quat`` for "auto", "exact", "grid"; ``skip``: leaving its unusable
     rows out) and its unit heading-plane coordinates, ``(1, 0)`` for a vertical ``r`` (as
-    the core's ``Direction::new``)."""
+    the core's ``Direction::new``).
+
+    While ``torch.compile`` traces, a named axis or a sequence of numbers is resolved in plain
+    Python at trace time, a constant of the graph (no NumPy in the graph, no graph break); a
+    search keyword, a tensor or a :class:`dirinv.MotionDirection` is read as in eager mode,
+    which breaks the graph: pass ``tuple(result.direction)`` to a compiled function.
+    """
+    if _tracing() and _constant_spec(direction):
+        r_c, head_c = _unit_and_head(_traced_spec(direction), up)
+        return list(r_c), list(head_c)
     spec = parse_direction_spec(_plain(direction))
     if isinstance(spec, tuple):
         r = spec
@@ -131,14 +140,47 @@ def direction_of(
         r = resolve_direction(
             _plain(direction), clip, up=up, scalar_first=scalar_first, invalid=invalid
         )
+    r_u, head = _unit_and_head(r, up)
+    return list(r_u), list(head)
+
+
+def _constant_spec(direction: Any) -> bool:
+    """A direction that resolves without a clip or a tensor: a named axis, or numbers."""
+    if isinstance(direction, str):
+        return direction.strip().lower() not in KEYWORDS
+    if isinstance(direction, (tuple, list)):
+        return all(type(x) in (int, float) for x in direction)
+    return False
+
+
+def _unit_and_head(
+    r: Sequence[float], up: str
+) -> Tuple[Tuple[float, float, float], Tuple[float, float]]:
     inv = 1.0 / math.sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2])
     rx, ry, rz = r[0] * inv, r[1] * inv, r[2] * inv
     hx, hy = (rx, ry) if up == "z" else (rx, -rz)
     h2 = hx * hx + hy * hy
     if h2 == 0.0:
-        return [rx, ry, rz], [1.0, 0.0]
+        return (rx, ry, rz), (1.0, 0.0)
     i = 1.0 / math.sqrt(h2)
-    return [rx, ry, rz], [hx * i, hy * i]
+    return (rx, ry, rz), (hx * i, hy * i)
+
+
+def _traced_spec(direction: Any) -> Sequence[float]:
+    """A :func:`_constant_spec` direction as a 3-vector in plain Python (no NumPy, whose
+    arrays dynamo would put in the graph); anything invalid goes to
+    :func:`parse_direction_spec`, which raises its error."""
+    if isinstance(direction, str):
+        spec = parse_direction_spec(direction)
+        assert isinstance(spec, tuple)
+        return spec
+    vals = [float(x) for x in direction]
+    # Comparisons only: under dynamic=True dynamo may trace the floats symbolically, and
+    # math.isfinite takes no symbolic float.
+    ok = len(vals) == 3 and all(-math.inf < x < math.inf for x in vals) and any(vals)
+    if not ok:
+        parse_direction_spec(direction)  # raises the NumPy API's error
+    return vals
 
 
 def check_out(
