@@ -3,8 +3,10 @@
 Quaternions are (x, y, z, w) with ``scalar_first=False`` and (w, x, y, z) with
 ``scalar_first=True``; matrices act on column vectors (``R @ v`` = ``dirinv.rotate(q, v)``);
 "sixd" is the first two columns of the matrix, ``(R00, R10, R20, R01, R11, R21)`` (Zhou et al.,
-CVPR 2019). Every function keeps the input's dtype (float32 or float64; other numbers become
-float64), works on any batch shape and names the first bad row of an invalid input.
+CVPR 2019), or with ``layout="rows"`` its first two rows (pytorch3d's); :func:`quat_to_tan_norm`
+is ASE's ``(R[:, 0], R[:, 2])``. Every function keeps the input's dtype (float32 or float64;
+other numbers become float64), works on any batch shape and names the first bad row of an
+invalid input.
 
 Conversions, named ``<from>_to_<to>``: :func:`quat_to_matrix`, :func:`matrix_to_quat`,
 :func:`quat_to_sixd`, :func:`sixd_to_quat`, :func:`matrix_to_sixd`, :func:`sixd_to_matrix`,
@@ -25,7 +27,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ._conventions import float_array, from_xyzw, to_xyzw
+from ._conventions import float_array, from_xyzw, parse_choice, to_xyzw
 
 __all__ = [
     "axis_angle_to_quat",
@@ -34,6 +36,7 @@ __all__ = [
     "quat_to_axis_angle",
     "quat_to_matrix",
     "quat_to_sixd",
+    "quat_to_tan_norm",
     "sign_continuous",
     "sixd_to_matrix",
     "sixd_to_quat",
@@ -41,6 +44,9 @@ __all__ = [
 
 #: float32 or float64 arrays: every function here keeps its input's precision.
 FloatArray = NDArray[np.floating[Any]]
+#: The 6D layouts: the first two columns (Zhou et al., dirinv, HumanML3D, roma) or rows
+#: (pytorch3d's ``matrix_to_rotation_6d``) of the matrix.
+SIXD_LAYOUTS = ("columns", "rows")
 
 
 def _first_bad(mask: ArrayLike) -> str:
@@ -219,19 +225,23 @@ def matrix_to_quat(matrix: Any, *, scalar_first: bool = False) -> FloatArray:
     return result
 
 
-def matrix_to_sixd(matrix: Any) -> FloatArray:
+def matrix_to_sixd(matrix: Any, *, layout: str = "columns") -> FloatArray:
     """The 6D representation of rotation matrices: their first two columns, concatenated.
 
     Parameters
     ----------
     matrix : array_like, shape (..., 3, 3)
         Rotation matrices (not checked for orthonormality).
+    layout : {"columns", "rows"}
+        "columns": ``(R[:, 0], R[:, 1])`` (Zhou et al., HumanML3D's ``cont6d``, roma);
+        "rows": ``(R[0, :], R[1, :])``, pytorch3d's ``matrix_to_rotation_6d``.
 
     Returns
     -------
     ndarray, shape (..., 6)
-        ``(R00, R10, R20, R01, R11, R21)``, dtype of ``matrix`` (float32 or float64); a
-        wrong trailing shape or a non-finite matrix raises ``ValueError``.
+        ``(R00, R10, R20, R01, R11, R21)`` ("rows": ``(R00, R01, R02, R10, R11, R12)``),
+        dtype of ``matrix`` (float32 or float64); a wrong trailing shape or a non-finite
+        matrix raises ``ValueError``.
 
     Examples
     --------
@@ -240,10 +250,12 @@ def matrix_to_sixd(matrix: Any) -> FloatArray:
     [1.0, 0.0, 0.0, 0.0, -1.0, 0.0]
     """
     m = _matrices(matrix)
+    if parse_choice(layout, "layout", SIXD_LAYOUTS) == "rows":
+        return np.concatenate([m[..., 0, :], m[..., 1, :]], axis=-1)
     return np.concatenate([m[..., :, 0], m[..., :, 1]], axis=-1)
 
 
-def quat_to_sixd(quat: Any, *, scalar_first: bool = False) -> FloatArray:
+def quat_to_sixd(quat: Any, *, scalar_first: bool = False, layout: str = "columns") -> FloatArray:
     """The continuous 6D rotation representation (Zhou et al., CVPR 2019) of quaternions.
 
     The first two columns of the rotation matrix, ``(R[:, 0], R[:, 1])`` concatenated:
@@ -257,6 +269,9 @@ def quat_to_sixd(quat: Any, *, scalar_first: bool = False) -> FloatArray:
         Need not be unit (each is normalised).
     scalar_first : bool
         (w, x, y, z) if True, (x, y, z, w) if False.
+    layout : {"columns", "rows"}
+        "rows" gives pytorch3d's 6D (``matrix_to_rotation_6d``: the first two rows, the
+        columns of the inverse rotation); see :func:`matrix_to_sixd`.
 
     Returns
     -------
@@ -268,8 +283,42 @@ def quat_to_sixd(quat: Any, *, scalar_first: bool = False) -> FloatArray:
     >>> import dirinv
     >>> dirinv.quat_to_sixd([1.0, 0.0, 0.0, 0.0]).tolist()   # half a turn about X
     [1.0, 0.0, 0.0, 0.0, -1.0, 0.0]
+    >>> z90 = [0.0, 0.0, 2 ** -0.5, 2 ** -0.5]
+    >>> (dirinv.quat_to_sixd(z90).round(6) + 0.0).tolist()   # 90 degrees about Z
+    [0.0, 1.0, 0.0, -1.0, 0.0, 0.0]
+    >>> (dirinv.quat_to_sixd(z90, layout="rows").round(6) + 0.0).tolist()   # pytorch3d's
+    [0.0, -1.0, 0.0, 1.0, 0.0, 0.0]
     """
-    return matrix_to_sixd(quat_to_matrix(quat, scalar_first=scalar_first))
+    return matrix_to_sixd(quat_to_matrix(quat, scalar_first=scalar_first), layout=layout)
+
+
+def quat_to_tan_norm(quat: Any, *, scalar_first: bool = False) -> FloatArray:
+    """The "tangent and normal" 6D encoding of ASE, AMP, PHC, MimicKit and ProtoMotions
+    (their ``quat_to_tan_norm``): ``q(+X)`` and ``q(+Z)``, i.e. ``(R[:, 0], R[:, 2])``.
+
+    Not :func:`quat_to_sixd`, which is ``(R[:, 0], R[:, 1])``: the second half differs.
+
+    Parameters
+    ----------
+    quat : array_like, shape (..., 4)
+        Need not be unit (each is normalised).
+    scalar_first : bool
+        (x, y, z, w) if False, as theirs (ProtoMotions' ``w_last=True``).
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+        ``(R00, R10, R20, R02, R12, R22)``, dtype of ``quat``; bad rows raise as in
+        :func:`quat_to_matrix`.
+
+    Examples
+    --------
+    >>> import dirinv
+    >>> dirinv.quat_to_tan_norm([1.0, 0.0, 0.0, 0.0]).tolist()   # half a turn about X
+    [1.0, 0.0, 0.0, 0.0, 0.0, -1.0]
+    """
+    m = quat_to_matrix(quat, scalar_first=scalar_first)
+    return np.concatenate([m[..., :, 0], m[..., :, 2]], axis=-1)
 
 
 def quat_to_6d(quat: Any, *, scalar_first: bool = False) -> FloatArray:
@@ -305,7 +354,7 @@ def quat_to_6d(quat: Any, *, scalar_first: bool = False) -> FloatArray:
     return quat_to_sixd(quat, scalar_first=scalar_first)
 
 
-def sixd_to_matrix(sixd: Any) -> FloatArray:
+def sixd_to_matrix(sixd: Any, *, layout: str = "columns") -> FloatArray:
     """Rotation matrices from 6D vectors by Gram-Schmidt (Zhou et al., CVPR 2019).
 
     With ``a1 = sixd[..., :3]``, ``a2 = sixd[..., 3:]``: ``b1 = a1 / |a1|``,
@@ -315,6 +364,8 @@ def sixd_to_matrix(sixd: Any) -> FloatArray:
     Parameters
     ----------
     sixd : array_like, shape (..., 6)
+    layout : {"columns", "rows"}
+        "rows": ``b1, b2, b3`` are the rows, as pytorch3d's ``rotation_6d_to_matrix``.
 
     Returns
     -------
@@ -333,6 +384,7 @@ def sixd_to_matrix(sixd: Any) -> FloatArray:
     >>> dirinv.sixd_to_matrix([2.0, 0, 0, 1.0, 3.0, 0]).tolist()
     [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]
     """
+    rows = parse_choice(layout, "layout", SIXD_LAYOUTS) == "rows"
     d: FloatArray = float_array(sixd, "sixd", 6)
     _check_finite(d, "sixd")
     a1, a2 = d[..., :3], d[..., 3:]
@@ -350,10 +402,10 @@ def sixd_to_matrix(sixd: Any) -> FloatArray:
         )
     b2 = b2 / n2[..., None]
     b3 = np.cross(b1, b2)
-    return np.stack([b1, b2, b3], axis=-1)
+    return np.stack([b1, b2, b3], axis=-2 if rows else -1)
 
 
-def sixd_to_quat(sixd: Any, *, scalar_first: bool = False) -> FloatArray:
+def sixd_to_quat(sixd: Any, *, scalar_first: bool = False, layout: str = "columns") -> FloatArray:
     """Unit quaternions (``w >= 0``) from 6D vectors: :func:`sixd_to_matrix` then
     :func:`matrix_to_quat`.
 
@@ -363,6 +415,8 @@ def sixd_to_quat(sixd: Any, *, scalar_first: bool = False) -> FloatArray:
         Need not be orthonormal (network outputs); Gram-Schmidt makes it so.
     scalar_first : bool
         (w, x, y, z) out if True, (x, y, z, w) if False.
+    layout : {"columns", "rows"}
+        As in :func:`sixd_to_matrix` ("rows": pytorch3d's 6D).
 
     Returns
     -------
@@ -377,7 +431,7 @@ def sixd_to_quat(sixd: Any, *, scalar_first: bool = False) -> FloatArray:
     >>> bool(np.allclose(dirinv.sixd_to_quat(dirinv.quat_to_sixd(q)), q))
     True
     """
-    return matrix_to_quat(sixd_to_matrix(sixd), scalar_first=scalar_first)
+    return matrix_to_quat(sixd_to_matrix(sixd, layout=layout), scalar_first=scalar_first)
 
 
 def axis_angle_to_quat(axis_angle: Any, *, scalar_first: bool = False) -> FloatArray:
