@@ -1,6 +1,6 @@
 """Benchmark of dirinv.torch against the IsaacGym family's heading code, on the same tensors.
 
-    python benches/bench_torch.py [--quick] [--json out.json]
+    python benches/bench_torch.py [--quick] [--device cpu|cuda] [--json out.json]
 
 The workload is the observation step of IsaacGymEnvs / ASE / MimicKit: root quaternions
 (T, 4), Z-up, (x, y, z, w), and 24 root-relative body vectors per frame (T, 24, 3) become
@@ -21,6 +21,14 @@ On CUDA, when a device is present, ``isaacgym`` and ``pure`` again (else "no CUD
 "ratio" is isaacgym seconds / row seconds (> 1: faster than theirs). The targets: core >= 10x
 theirs on CPU at 1e6 frames, pure no slower than theirs.
 
+Compiled rows (not under ``--quick``: each graph takes minutes to build on a shared core):
+``isaacgym compiled`` and ``dirinv.torch pure compiled``, the same two calls through
+``torch.compile(dynamic=True)`` with the default (inductor) backend, one graph per
+implementation and dtype for every size; "ratio" is theirs compiled over ours compiled. Goal:
+no slower than theirs at any size, while normalising, checking rows (a device-side assert)
+and guarding singular frames. ``--device cuda`` runs the eager and compiled rows on the GPU,
+or says there is none.
+
 It also measures, on the shared clips (DeepMimic backflip converted to Z-up, the BVH
 breakdance), the largest per-frame jump of the facing heading (``calc_heading``, theirs)
 against that of the motion-direction heading (``calc_heading(q, direction=r)``).
@@ -34,7 +42,7 @@ import argparse
 import json
 import math
 from pathlib import Path
-from typing import Any, Callable, Dict, List
+from typing import Any, Callable, Dict, List, Sequence
 
 import numpy as np
 import torch
@@ -139,10 +147,27 @@ def _agree(a, b) -> float:
     return max(float((x.double() - y.double()).abs().max()) for x, y in zip(a, b))
 
 
-def speed_rows(quick: bool) -> List[Dict[str, Any]]:
+def _row(
+    name: str, device: str, dtype: torch.dtype, n: int, s: float, base: float, diff: float
+) -> Dict[str, Any]:
+    """One speed row: `s` seconds for `n` frames, `base` those of theirs, `diff` from theirs."""
+    return {
+        "impl": name,
+        "device": device,
+        "dtype": str(dtype).replace("torch.", ""),
+        "frames": n,
+        "seconds": s,
+        "frames_per_s": n / s,
+        "ratio": base / s,
+        "max_abs_diff": diff,
+        "agree": diff <= AGREE_TOL[dtype],
+    }
+
+
+def speed_rows(quick: bool, devices: Sequence[str] = ()) -> List[Dict[str, Any]]:
     sizes = [10**3, 10**4, 10**5] if quick else [10**3, 10**4, 10**5, 10**6]
     min_time = 0.05 if quick else 0.3
-    devices = ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
+    devices = list(devices) or ["cpu"] + (["cuda"] if torch.cuda.is_available() else [])
     rows: List[Dict[str, Any]] = []
     with torch.no_grad():
         for device in devices:
@@ -159,20 +184,45 @@ def speed_rows(quick: bool) -> List[Dict[str, Any]]:
                         s = best(lambda fn=fn, q=q, v=v: fn(q, v), min_time, sync)
                         base = s if base is None else base
                         diff = _agree(fn(q, v), want)
-                        rows.append(
-                            {
-                                "impl": name,
-                                "device": device,
-                                "dtype": str(dtype).replace("torch.", ""),
-                                "frames": n,
-                                "seconds": s,
-                                "frames_per_s": n / s,
-                                "ratio": base / s,
-                                "max_abs_diff": diff,
-                                "agree": diff <= AGREE_TOL[dtype],
-                            }
-                        )
+                        rows.append(_row(name, device, dtype, n, s, base, diff))
                     del q, v, want
+    return rows
+
+
+# ----------------------------------------------------------------------------- compiled
+
+
+def compiled_observe(q: torch.Tensor, v: torch.Tensor):
+    """The pure path as a compiled training loop calls it (tracing: never the core)."""
+    return dt.canonicalize_with_vectors(q, v, up="z")
+
+
+def compiled_rows(quick: bool, device: str = "cpu") -> List[Dict[str, Any]]:
+    """Theirs and ours through ``torch.compile(dynamic=True)`` (inductor), per dtype and size;
+    none under `quick` (the compiles take minutes)."""
+    if quick:
+        return []
+    sizes = [10**3, 10**4, 10**5, 10**6]
+    sync = torch.cuda.synchronize if device == "cuda" else (lambda: None)
+    rows: List[Dict[str, Any]] = []
+    with torch.no_grad():
+        for dtype in (torch.float32, torch.float64):
+            torch._dynamo.reset()
+            impls = {
+                "isaacgym compiled": torch.compile(their_observe, dynamic=True),
+                "dirinv.torch pure compiled": torch.compile(
+                    compiled_observe, dynamic=True, fullgraph=True
+                ),
+            }
+            for n in sizes:
+                q, v = inputs(n, dtype, device)
+                want = their_observe(q, v)
+                base = None
+                for name, fn in impls.items():
+                    s = best(lambda fn=fn, q=q, v=v: fn(q, v), 0.3, sync)
+                    base = s if base is None else base
+                    rows.append(_row(name, device, dtype, n, s, base, _agree(fn(q, v), want)))
+                del q, v, want
     return rows
 
 
@@ -208,32 +258,45 @@ def heading_jumps() -> List[Dict[str, Any]]:
 
 
 def run(quick: bool = False) -> List[Dict[str, Any]]:
-    """Every speed row, then one row per clip of the heading jumps."""
-    return speed_rows(quick) + heading_jumps()
+    """Every speed row (eager, then compiled), then one row per clip of the heading jumps."""
+    return speed_rows(quick) + compiled_rows(quick) + heading_jumps()
+
+
+def print_rows(rows: List[Dict[str, Any]]) -> None:
+    print(
+        f"{'impl':<28}{'device':<7}{'dtype':<9}{'frames':>9}{'ms':>10}{'Mframes/s':>11}"
+        f"{'ratio':>8}{'max diff':>10}"
+    )
+    for r in rows:
+        print(
+            f"{r['impl']:<28}{r['device']:<7}{r['dtype']:<9}{r['frames']:>9}"
+            f"{1e3 * r['seconds']:>10.2f}{r['frames_per_s'] / 1e6:>11.2f}"
+            f"{r['ratio']:>7.2f}x{r['max_abs_diff']:>10.1e}"
+        )
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="up to 1e5 frames")
+    ap.add_argument("--quick", action="store_true", help="up to 1e5 frames, no compiled rows")
+    ap.add_argument("--device", choices=["cpu", "cuda"], default="cpu", help="where to run")
     ap.add_argument("--json", type=Path, help="write every number to this JSON file")
     args = ap.parse_args()
     print(
         f"torch {torch.__version__}, {torch.get_num_threads()} torch threads, "
         f"dirinv {dirinv.get_num_threads()} threads"
     )
-    if not torch.cuda.is_available():
-        print("no CUDA device: CPU rows only")
-    rows = speed_rows(args.quick)
-    print(
-        f"{'impl':<20}{'device':<7}{'dtype':<9}{'frames':>9}{'ms':>10}{'Mframes/s':>11}"
-        f"{'vs isaacgym':>13}{'max diff':>10}"
-    )
-    for r in rows:
-        print(
-            f"{r['impl']:<20}{r['device']:<7}{r['dtype']:<9}{r['frames']:>9}"
-            f"{1e3 * r['seconds']:>10.2f}{r['frames_per_s'] / 1e6:>11.2f}"
-            f"{r['ratio']:>12.1f}x{r['max_abs_diff']:>10.1e}"
-        )
+    if args.device == "cuda" and not torch.cuda.is_available():
+        print("no CUDA device on this machine: nothing to run with --device cuda")
+        return
+    rows = speed_rows(args.quick, [args.device])
+    print_rows(rows)
+    compiled = compiled_rows(args.quick, args.device)
+    if compiled:
+        print("torch.compile(dynamic=True), inductor; ratio = theirs compiled / row")
+        print_rows(compiled)
+    elif args.quick:
+        print("compiled rows: not under --quick (inductor compiles take minutes)")
+    rows += compiled
     jumps = heading_jumps()
     for j in jumps:
         print(

@@ -265,3 +265,33 @@ def test_timed_syncs_inside_the_timing(timing):
 
     assert t.best_time(lambda: None, sync=sync) == 1.0
     assert len(synced) == 1 + 3
+
+
+def test_torch_compiled_rows_compare_with_theirs_and_skip_under_quick(benches, monkeypatch):
+    pytest.importorskip("torch", reason="bench_torch needs PyTorch")
+    import torch
+
+    bt = benches("bench_torch")
+    assert bt.compiled_rows(True) == []  # --quick stays fast: no inductor compile
+    # One small size through the eager backend: the rows' fields, agreement and ratios.
+    monkeypatch.setattr(torch, "compile", lambda fn, **kw: fn)
+    monkeypatch.setattr(bt, "best", lambda fn, min_time, sync: (fn(), 1e-3)[1])
+    small = bt.inputs
+    monkeypatch.setattr(bt, "inputs", lambda n, dtype, device: small(8, dtype, device))
+    rows = bt.compiled_rows(False)
+    assert {r["impl"] for r in rows} == {"isaacgym compiled", "dirinv.torch pure compiled"}
+    assert len(rows) == 2 * 2 * 4 and all(r["agree"] for r in rows)
+
+
+def test_torch_bench_says_when_there_is_no_gpu():
+    pytest.importorskip("torch", reason="bench_torch needs PyTorch")
+    import torch
+
+    if torch.cuda.is_available():
+        pytest.skip("a CUDA device is present: the no-GPU message does not apply")
+    res = subprocess.run(
+        [sys.executable, str(BENCHES / "bench_torch.py"), "--device", "cuda"],
+        capture_output=True,
+        text=True,
+    )
+    assert res.returncode == 0 and "no CUDA device" in res.stdout, res.stdout + res.stderr
