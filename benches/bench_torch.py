@@ -265,13 +265,13 @@ def run(quick: bool = False) -> List[Dict[str, Any]]:
 def print_rows(rows: List[Dict[str, Any]]) -> None:
     print(
         f"{'impl':<28}{'device':<7}{'dtype':<9}{'frames':>9}{'ms':>10}{'Mframes/s':>11}"
-        f"{'ratio':>8}{'max diff':>10}"
+        f"{'ratio':>10}{'max diff':>10}"
     )
     for r in rows:
         print(
             f"{r['impl']:<28}{r['device']:<7}{r['dtype']:<9}{r['frames']:>9}"
             f"{1e3 * r['seconds']:>10.2f}{r['frames_per_s'] / 1e6:>11.2f}"
-            f"{r['ratio']:>7.2f}x{r['max_abs_diff']:>10.1e}"
+            f"{r['ratio']:>9.2f}x{r['max_abs_diff']:>10.1e}"
         )
 
 
