@@ -4,9 +4,13 @@
 :func:`yaw_quat`, :func:`canonicalize`, :func:`clearance`, :func:`rotate`, :func:`multiply`,
 :func:`to_invariant`, :func:`canonicalize_with_vectors` and :func:`motion_direction` with
 the names, conventions (``up``, ``scalar_first``, ``direction``), defaults, broadcasting and
-error messages of :mod:`dirinv`, and the IsaacGym family's heading helpers as drop-ins
-(:mod:`dirinv.torch.isaacgym`: :func:`calc_heading`, :func:`calc_heading_quat`,
-:func:`calc_heading_quat_inv`). Results keep the input's dtype and device.
+error messages of :mod:`dirinv`, and drop-ins that give the originals' outputs element for
+element (signed zeros included) with a guard on singular frames and a ``direction=``:
+:mod:`dirinv.torch.isaacgym` (IsaacGymEnvs, ASE, PHC, MimicKit: :func:`calc_heading`,
+:func:`calc_heading_quat`, :func:`calc_heading_quat_inv`, also exported here),
+:mod:`dirinv.torch.protomotions` (the same with ProtoMotions' ``w_last``) and
+:mod:`dirinv.torch.isaaclab` (IsaacLab 2 and 3: ``yaw_quat``, which returns the yaw, and
+``quat_apply_yaw``). Results keep the input's dtype and device.
 
 Two paths, chosen per call:
 
@@ -17,13 +21,20 @@ Two paths, chosen per call:
 - **pure torch** (:mod:`dirinv.torch._pure`), for any other device (CUDA, ...), tensors
   that require grad under grad mode, float16/bfloat16 (computed in float32) and code being
   traced by ``torch.compile``: the same math and guards as the core, batched, with finite
-  gradients on singular frames. Rows are checked as in the NumPy API (zero-norm and
-  non-finite rows named by index); on CUDA that check reads one flag back to the host (one
-  synchronisation per call).
+  gradients on singular frames. With ``on_invalid="raise"`` rows are checked as in the NumPy
+  API on the CPU (zero-norm and non-finite rows named by index, ``ValueError``). On any other
+  device, and under ``torch.compile``, the check is ``torch._assert_async`` on the device:
+  nothing is read back to the host (no ``.item()``, ``bool(tensor)``, ``nonzero``), so a call
+  neither synchronises nor breaks a CUDA graph capture or a ``fullgraph=True`` compile; a
+  bad row then fails with a ``RuntimeError`` that names the argument, not the row.
+  ``on_invalid="nan"`` checks nothing and gives NaN rows.
 
-``direction="auto"``, ``"exact"`` and ``"grid"`` run the motion-direction search on a CPU
-NumPy copy of the quaternions (all rows as one clip); :func:`motion_direction` does the same
-and returns the NumPy API's :class:`dirinv.MotionDirection`.
+Host reads that remain, by request only: ``direction="auto"``, ``"exact"`` and ``"grid"``
+(a search on the CPU) and a ``direction`` given as a tensor (read once); pass the search's
+result (a :class:`dirinv.MotionDirection` or a tuple) inside a training loop.
+
+The searches run on a CPU NumPy copy of the quaternions (all rows as one clip);
+:func:`motion_direction` does the same and returns the NumPy API's :class:`dirinv.MotionDirection`.
 
 Examples
 --------
@@ -45,6 +56,7 @@ except ImportError as e:
         "https://pytorch.org)."
     ) from e
 
+from . import isaacgym, isaaclab, protomotions
 from ._api import (
     canonicalize,
     canonicalize_with_vectors,
@@ -71,4 +83,7 @@ __all__ = [
     "calc_heading",
     "calc_heading_quat",
     "calc_heading_quat_inv",
+    "isaacgym",
+    "isaaclab",
+    "protomotions",
 ]
