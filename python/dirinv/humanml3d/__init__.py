@@ -44,6 +44,12 @@ Frame counts: T joint frames give T - 1 vectors (the last frame only enters thro
 velocities); :func:`recover_joints` of T' vectors gives T' frames of joints, as HumanML3D's
 ``recover_from_ric`` (its published ``new_joints`` are that, not its input).
 
+HumanML3D-272, MotionStreamer's 272-dimensional successor (root XZ velocity, heading velocity,
+local positions, velocities and SMPL rotations as 6D rows; one vector per frame), is
+:func:`features272` (joints and SMPL rotations in, ``mode="legacy"`` or ``"dim"``),
+:func:`recover272` (joints) and :func:`recover272_smpl` (SMPL rotations); its layout and
+conventions are in :mod:`dirinv.humanml3d._rep272`.
+
 The whole dataset, AMASS and ``index.csv`` to the folder loaders read (crops, trims, mirrors,
 Mean/Std), is :func:`build` (``dirinv humanml3d build``; its rules: ``humanml3d._build``).
 
@@ -59,6 +65,7 @@ from __future__ import annotations
 from ._api import MODES, features, recover_joints
 from ._build import BuildResult, build, read_index, swap_left_right, target_lengths_of
 from ._legacy import LAYOUT, WIDTH
+from ._rep272 import LAYOUT272, WIDTH272, Smpl272, features272, recover272, recover272_smpl
 from ._skeleton import JOINT_NAMES, PARENTS, TARGET_LENGTHS
 from ._stats import denormalize, normalize
 
@@ -66,15 +73,21 @@ __all__ = [
     "BuildResult",
     "JOINT_NAMES",
     "LAYOUT",
+    "LAYOUT272",
     "MODES",
     "PARENTS",
+    "Smpl272",
     "TARGET_LENGTHS",
     "WIDTH",
+    "WIDTH272",
     "build",
     "denormalize",
     "features",
+    "features272",
     "normalize",
     "read_index",
+    "recover272",
+    "recover272_smpl",
     "recover_joints",
     "swap_left_right",
     "target_lengths_of",
