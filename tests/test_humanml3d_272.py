@@ -317,3 +317,165 @@ def test_their_shipped_example(name):
     np.testing.assert_allclose(rec.poses[:, 1:].reshape(len(smpl), -1), smpl[:, 3:66],
                                atol=1e-5)  # fmt: skip
 
+
+# ----------------------------------------------------------------------------- the build
+
+HEADER = "source_path,start_frame,end_frame,new_name\n"
+A = np.array([[1.0, 0, 0], [0, 0, 1.0], [0, -1.0, 0]])  # their compute_canonical_transform
+
+
+@pytest.fixture(scope="module")
+def models272(tmp_path_factory):
+    """male/female SMPL-H, neutral SMPL-X (their infer_get_joints' model)."""
+    root = tmp_path_factory.mktemp("models272")
+    for gender, J, seed in (("male", 52, 0), ("female", 52, 5), ("neutral", 55, 9)):
+        (root / gender).mkdir()
+        write_body_model(root / gender / "model.npz", J, seed=seed)
+    return root
+
+
+def build272(tmp_path, models, rows, out="H", **kw):
+    index = tmp_path / "index.csv"
+    index.write_text(HEADER + "".join(",".join(map(str, r)) + "\n" for r in rows))
+    kw.setdefault("workers", 1)
+    return humanml3d.build(tmp_path / "AMASS", index, models, tmp_path / out, rep=272,
+                           progress=False, **kw)  # fmt: skip
+
+
+def clip(tmp_path, rel, **kw):
+    from amass_synthetic import write_amass
+
+    path = tmp_path / "AMASS" / rel
+    path.parent.mkdir(parents=True, exist_ok=True)
+    return write_amass(path, **kw)
+
+
+def published_row(src, neutral, step, crop):
+    """amass_process + face_z_transform + infer_get_joints + representation_272 of one clip,
+    from their math: every step-th frame, [start:end], Z-up to Y-up by A (root rotation and
+    trans), float32, the mirror in parameter space, joints from the neutral model."""
+    z = np.load(src)
+    p = z["poses"][::step, :66][crop].reshape(-1, 22, 3).astype(np.float64)
+    t = z["trans"][::step][crop].astype(np.float64)
+    betas = z["betas"][:10].astype(np.float32).astype(np.float64)
+    root = np.array([A @ rodrigues(a) for a in p[:, 0]])
+    p[:, 0] = quat_to_axis_angle(np.array([_quat(m) for m in root]))
+    t = t @ A.T
+    p, t = p.astype(np.float32).astype(np.float64), t.astype(np.float32).astype(np.float64)
+    mp = p.copy()
+    for a, b in ((1, 2), (4, 5), (7, 8), (10, 11), (13, 14), (16, 17), (18, 19), (20, 21)):
+        mp[:, [a, b]] = p[:, [b, a]]
+    mp[..., 1:] *= -1
+    mt = t * [-1, 1, 1]
+    out = []
+    for pp, tt in ((p, t), (mp, mt)):
+        full = np.zeros((len(pp), neutral.pose_width))
+        full[:, :66] = pp.reshape(len(pp), -1)
+        joints = neutral.joints(full, tt, betas, num_betas=10)[:, :22]
+        out.append(published_272(joints, pp))
+    return out
+
+
+def _quat(m):
+    from dirinv.rotations import matrix_to_quat
+
+    return matrix_to_quat(m)
+
+
+def test_build_272_legacy_equals_the_published_pipeline(tmp_path, models272):
+    src = clip(tmp_path, "KIT/3/walk_poses.npz", T=240, fps=120.0, seed=4, gender="female")
+    src2 = clip(tmp_path, "CMU/1/run_poses.npz", T=150, fps=100.0, seed=5)
+    rows = [("./pose_data/KIT/3/walk_poses.npy", "0.0", "40.0", "000000.npy"),
+            ("./pose_data/CMU/1/run_poses.npy", 5, 1000, "000001.npy")]  # fmt: skip
+    res = build272(tmp_path, models272, rows)
+    assert res.errors == []
+    neutral = load_body_model(models272 / "neutral" / "model.npz")
+    every = []
+    for path, step, crop, name in ((src, 4, slice(0, 40), "000000.npy"),
+                                   (src2, 3, slice(5, 1000), "000001.npy")):  # fmt: skip
+        want = published_row(path, neutral, step, crop)
+        for w, n in zip(want, (name, "M" + name)):
+            got = np.load(tmp_path / "H" / "Representation_272" / n)
+            assert got.dtype == np.float64 and got.shape == w.shape
+            np.testing.assert_allclose(got, w, atol=1e-9, err_msg=n)
+            every.append(got)
+    assert len(every[2]) == 50 - 5  # ceil(150 / 3) frames at "33.3 fps", cropped [5:]
+    # cal_mean_std: concatenated, population std, each group's std its mean, float64
+    data = np.concatenate(every)
+    mean, std = data.mean(0), data.std(0)
+    for sl in (slice(0, 2), slice(2, 8), slice(8, 74), slice(74, 140), slice(140, 272)):
+        std[sl] = std[sl].mean()
+    for name, want in (("Mean.npy", mean), ("Std.npy", std)):
+        got = np.load(tmp_path / "H" / name)
+        assert got.dtype == np.float64
+        np.testing.assert_allclose(got, want, rtol=1e-10, atol=1e-12)
+    assert not (tmp_path / "H" / "new_joint_vecs").exists()
+
+
+def test_build_272_rows_that_fail_are_named(tmp_path, models272):
+    clip(tmp_path, "KIT/1/slow_poses.npz", T=60, fps=25.0)
+    clip(tmp_path, "KIT/1/ok_poses.npz", T=60, fps=60.0)
+    rows = [("./pose_data/KIT/1/slow_poses.npy", 0, 10, "000000.npy"),
+            ("./pose_data/humanact12/humanact12/P1.npy", 0, -1, "000001.npy"),
+            ("./pose_data/KIT/1/ok_poses.npy", 9, 3, "000002.npy"),
+            ("./pose_data/KIT/1/ok_poses.npy", 0, 1.5, "000003.npy"),
+            ("./pose_data/KIT/1/ok_poses.npy", 0, 20, "000004.npy")]  # fmt: skip
+    res = build272(tmp_path, models272, rows)
+    errs = res.errors
+    assert len(errs) == 4
+    assert "line 2 (000000.npy)" in errs[0] and "25 fps is under MotionStreamer's 30" in errs[0]
+    assert "line 3 (000001.npy)" in errs[1] and "no SMPL parameters" in errs[1]
+    assert "line 4 (000002.npy)" in errs[2] and "start_frame 9 > end_frame 3" in errs[2]
+    assert "line 5 (000003.npy)" in errs[3] and "not a whole number" in errs[3]
+    assert np.load(tmp_path / "H/Representation_272/000004.npy").shape == (20, 272)
+    # no neutral model: the row says which file is missing
+    bare = tmp_path / "bare"
+    (bare / "male").mkdir(parents=True)
+    res = build272(tmp_path, bare, rows[4:], out="B")
+    assert "neutral body model" in res.errors[0] and "line 2 (000004.npy)" in res.errors[0]
+
+
+def test_build_272_dim_resamples_to_30_fps_and_survives_lying_down(tmp_path, models272):
+    poses = np.zeros((100, 156))
+    a = np.linspace(0, np.pi, 100)
+    # Z-up AMASS: lying on the back (pelvis z up the world's +Z) turning about the vertical
+    stand = axis_angle_to_quat([0.0, 0.0, 0.0])
+    from dirinv import multiply
+
+    root = multiply(axis_angle_to_quat(np.stack([0 * a, 0 * a, a], -1)),
+                    np.broadcast_to(stand, (100, 4)))  # fmt: skip
+    poses[:, :3] = quat_to_axis_angle(root)
+    poses[:, 3:66] = 0.1 * np.sin(a[:, None] * np.arange(1, 64) / 3)
+    clip(tmp_path, "KIT/2/lie_poses.npz", T=100, fps=50.0, poses=poses)
+    rows = [("./pose_data/KIT/2/lie_poses.npy", 0, 1000, "000000.npy")]
+    legacy = build272(tmp_path, models272, rows, out="L")
+    dim = build272(tmp_path, models272, rows, out="D", mode="dim")
+    assert legacy.errors == dim.errors == []
+    lv = np.load(tmp_path / "L/Representation_272/000000.npy")
+    dv = np.load(tmp_path / "D/Representation_272/000000.npy")
+    assert len(lv) == 100  # int(50 / 30) = 1: their 50 fps stays 50 fps
+    assert len(dv) == 60  # 99 frames at 50 fps = 1.98 s -> 60 samples at 30 fps
+    assert np.isfinite(dv).all() and np.isfinite(dim.std).all()
+    step = lambda v: np.abs(np.arctan2(v[1:, 4], v[1:, 2])).max()  # noqa: E731
+    assert step(dv) < 0.2 < 3.0 < step(lv)
+
+
+def test_build_272_cli_equals_the_python_api(tmp_path, models272, capsys):
+    from dirinv import cli
+
+    for i in range(3):
+        clip(tmp_path, f"KIT/s/a{i}_poses.npz", T=90, fps=60.0, seed=30 + i)
+    rows = [(f"./pose_data/KIT/s/a{i}_poses.npy", i, 30 + i, f"00000{i}.npy") for i in range(3)]
+    api = build272(tmp_path, models272, rows)
+    assert api.errors == []
+    args = ["humanml3d", "build", "--amass", str(tmp_path / "AMASS"), "--index",
+            str(tmp_path / "index.csv"), "--model", str(models272), "--out", str(tmp_path / "C"),
+            "--rep", "272", "--workers", "2"]  # fmt: skip
+    assert cli.main(args) == 0
+    assert "3 rows written" in capsys.readouterr().out
+    files = sorted(p.relative_to(tmp_path / "H") for p in (tmp_path / "H").rglob("*.npy"))
+    assert len(files) == 2 + 3 * 2
+    for rel in files:
+        assert (tmp_path / "H" / rel).read_bytes() == (tmp_path / "C" / rel).read_bytes(), rel
+    with pytest.raises(ValueError, match="`rep` must be 263 or 272"):
+        humanml3d.build(tmp_path, tmp_path / "index.csv", models272, tmp_path / "X", rep=264)

@@ -316,7 +316,7 @@ def cmd_humanml3d_build(args: argparse.Namespace) -> int:
     try:
         res = hml3d_build(
             args.amass, args.index, args.model, args.out, humanact12=args.humanact12,
-            mode=args.mode, workers=args.workers, scheduler=args.scheduler,
+            mode=args.mode, rep=args.rep, workers=args.workers, scheduler=args.scheduler,
             skip_existing=args.skip_existing, sync=not args.no_sync, on_outcome=report,
         )  # fmt: skip
     except ValueError as e:
@@ -477,6 +477,10 @@ def build_parser() -> argparse.ArgumentParser:
     hb.add_argument("--mode", choices=["legacy", "dim"], default="legacy",
                     help="'legacy' (default): HumanML3D's notebooks, quirks included; 'dim': "
                     "motion-direction yaw, exact 20 fps, its own Mean/Std")  # fmt: skip
+    hb.add_argument("--rep", choices=["263", "272"], default="263",
+                    help="'263' (default): HumanML3D's vectors; '272': MotionStreamer's "
+                    "HumanML3D-272 (Representation_272/, index at 30 fps, joints from "
+                    "DIR/neutral/model.npz, SMPL-X neutral in their code)")  # fmt: skip
     hb.add_argument(
         "--skip-existing",
         action="store_true",

@@ -67,16 +67,15 @@ from __future__ import annotations
 
 import csv
 import dataclasses
-import functools
 import math
 import os
 from pathlib import Path
-from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
+from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .._files import NpzSizeError, is_complete, open_npz
-from .._jobs import FileResult, Job, Outcome, Output, Progress, run_job, write_output
+from .._files import NpzSizeError, open_npz
+from .._jobs import FileResult, Output
 from ..io.amass import _finite_rows, _frame_rate, _get, _numbers, _text
 from ..io.body_model import BodyModel, load_body_model
 from ..io.errors import MotionFileError
@@ -248,7 +247,10 @@ def _frame(row: IndexRow, field: str) -> int:
 def _model(model: PathLike, gender: str) -> BodyModel:
     path = Path(model) / gender / "model.npz"
     if not path.is_file():
-        raise _bad(f"the {gender} body model {path} is missing (--model holds male/, female/)")
+        raise _bad(
+            f"the {gender} body model {path} is missing (--model holds male/, female/ "
+            "and, where a rule needs it, neutral/)"
+        )
     return load_body_model(path)
 
 
@@ -280,19 +282,21 @@ def legacy_step(fps: float) -> int:
     return k
 
 
-def resample_times(frames: int, fps: float) -> Tuple[np.ndarray, np.ndarray]:
-    """Source frame ``i`` and fraction ``f`` of each 20-fps sample t = k / 20 s of a clip of
-    ``frames`` frames at ``fps``, for every t up to its last frame.
+def resample_times(frames: int, fps: float, target: float = FPS) -> Tuple[np.ndarray, np.ndarray]:
+    """Source frame ``i`` and fraction ``f`` of each sample t = k / ``target`` s (HumanML3D's
+    20 fps by default) of a clip of ``frames`` frames at ``fps``, for every t up to its last
+    frame.
 
     >>> i, f = resample_times(7, 60.0)
     >>> i.tolist(), f.tolist()
     ([0, 3, 6], [0.0, 0.0, 0.0])
     """
-    if not fps >= FPS:
-        raise _bad(f"frame rate {fps:g} fps is under HumanML3D's {FPS} fps")
-    n = int(math.floor((frames - 1) * FPS / fps + 1e-9)) + 1
+    if not fps >= target:
+        whose = "HumanML3D's" if target == FPS else "the representation's"
+        raise _bad(f"frame rate {fps:g} fps is under {whose} {target:g} fps")
+    n = int(math.floor((frames - 1) * target / fps + 1e-9)) + 1
     k = np.arange(n, dtype=np.float64)
-    u = k * fps / FPS
+    u = k * fps / target
     i = np.floor(u + 1e-9).astype(np.int64)
     f = np.where(np.abs(u - i) <= 1e-9 * np.maximum(u, 1.0), 0.0, u - i)
     i = np.minimum(i, frames - 1)
@@ -544,14 +548,21 @@ def row_file(
 
 def mean_std(
     moments: Sequence[Tuple[int, np.ndarray, np.ndarray]],
+    layout: Optional[Dict[str, slice]] = None,
+    dtype: Any = np.float32,
 ) -> Tuple[np.ndarray, np.ndarray]:
     """``cal_mean_variance``'s Mean and Std (263,) float32 from per-file moments, merged in
     the order given: population std, then every feature group's std replaced by its mean.
 
     Parameters
     ----------
-    moments : sequence of (frames, mean (263,), sum of squared deviations (263,))
+    moments : sequence of (frames, mean (W,), sum of squared deviations (W,))
         Files with 0 frames (those with a NaN) are left out.
+    layout : dict of slices, optional
+        The feature groups (default HumanML3D's :data:`~dirinv.humanml3d.LAYOUT`; the 272
+        build passes :data:`~dirinv.humanml3d.LAYOUT272`).
+    dtype : numpy dtype
+        Of the result (float32 as HumanML3D's; the 272 build's are float64, as theirs).
 
     Examples
     --------
@@ -561,7 +572,9 @@ def mean_std(
     >>> float(m[0]), float(s[0]), s.dtype
     (131.5, 131.5, dtype('float32'))
     """
-    n, mean, m2 = 0, np.zeros(263), np.zeros(263)
+    groups = LAYOUT if layout is None else layout
+    width = max(sl.stop for sl in groups.values())
+    n, mean, m2 = 0, np.zeros(width), np.zeros(width)
     for k, mu, sq in moments:
         if k == 0:
             continue
@@ -573,181 +586,6 @@ def mean_std(
     if n == 0:
         raise ValueError("no feature vectors to take Mean/Std over (every clip failed or had NaN)")
     std = np.sqrt(m2 / n)
-    for sl in LAYOUT.values():
+    for sl in groups.values():
         std[sl] = std[sl].mean()
-    return mean.astype(np.float32), std.astype(np.float32)
-
-
-# ----------------------------------------------------------------------------- the build
-
-
-@dataclasses.dataclass(frozen=True)
-class BuildResult:
-    """What :func:`build` did.
-
-    Attributes
-    ----------
-    out : Path
-        The HumanML3D folder.
-    outcomes : list of Outcome
-        One per index row, in index order (``error`` set for rows that failed, ``skipped``
-        for rows left out by ``skip_existing``).
-    mean, std : ndarray, shape (263,), float32, or None
-        The statistics written as ``Mean.npy`` and ``Std.npy`` (None if no row succeeded).
-    target_lengths : ndarray, shape (22,)
-        The target skeleton's bone lengths used.
-    """
-
-    out: Path
-    outcomes: List[Outcome]
-    mean: Optional[np.ndarray]
-    std: Optional[np.ndarray]
-    target_lengths: np.ndarray
-
-    @property
-    def errors(self) -> List[str]:
-        """One line per failed row: the row of index.csv and the reason."""
-        return [o.error for o in self.outcomes if o.error is not None]
-
-    @property
-    def frames(self) -> int:
-        """Feature vectors written by this run (mirrors included)."""
-        return sum(o.frames for o in self.outcomes)
-
-
-def _target_lengths(rows: Sequence[IndexRow], out: Path, model: PathLike, mode: str,
-                    skip_existing: bool) -> np.ndarray:  # fmt: skip
-    row = next((r for r in rows if Path(r.new_name).stem == TARGET_CLIP), None)
-    if row is None:
-        return np.array(TARGET_LENGTHS)
-    done = out / "joints" / f"{TARGET_CLIP}.npy"
-    if skip_existing and is_complete(done):
-        return target_lengths_of(np.load(done))
-    try:
-        return target_lengths_of(row_joints(row, model=model, mode=mode))
-    except Exception as e:
-        raise ValueError(f"{row}: the target skeleton comes from clip {TARGET_CLIP}, which "
-                         f"cannot be read: {e}") from e  # fmt: skip
-
-
-def _stored_moments(paths: Sequence[Path]) -> List[Tuple[int, np.ndarray, np.ndarray]]:
-    return [_moments(np.load(p, allow_pickle=False)) for p in paths]
-
-
-def build(
-    amass: PathLike,
-    index: PathLike,
-    model: PathLike,
-    out: PathLike,
-    *,
-    humanact12: Optional[PathLike] = None,
-    mode: str = "legacy",
-    workers: Optional[int] = None,
-    scheduler: Optional[str] = None,
-    skip_existing: bool = False,
-    sync: bool = True,
-    progress: Union[bool, Progress, None] = None,
-    on_outcome: Optional[Callable[[Outcome], None]] = None,
-) -> BuildResult:
-    """The HumanML3D folder from AMASS and HumanML3D's ``index.csv``, in one call.
-
-    Writes ``OUT/joints/``, ``OUT/new_joints/``, ``OUT/new_joint_vecs/`` (each clip
-    ``NEW_NAME`` and its mirror ``M NEW_NAME``), ``OUT/Mean.npy`` and ``OUT/Std.npy``, the
-    folder HumanML3D's loaders read. ``mode="legacy"`` is HumanML3D's three notebooks, quirks
-    included; ``mode="dim"`` the same layout with the motion-direction yaw, exact 20-fps
-    resampling and gender-true body models (the rules: :mod:`dirinv.humanml3d._build`).
-
-    Parameters
-    ----------
-    amass : str or Path
-        The AMASS folder: row ``./pose_data/X/NAME_poses.npy`` is read from
-        ``AMASS/X/NAME_poses.npz``.
-    index : str or Path
-        HumanML3D's ``index.csv`` (``source_path,start_frame,end_frame,new_name``).
-    model : str or Path
-        A folder with ``male/model.npz`` and ``female/model.npz`` (SMPL-H, as HumanML3D lays
-        them out), and ``neutral/model.npz`` for neutral clips in ``mode="dim"``.
-    out : str or Path
-        The HumanML3D folder to write (created).
-    humanact12 : str or Path, optional
-        The humanact12 joints folder (rows ``./pose_data/humanact12/...``); without it
-        those rows fail, each with its reason.
-    mode : {"legacy", "dim"}
-    workers : int, optional
-        Worker processes (default every core); the bytes written do not depend on it.
-    scheduler : str, optional
-        A ``dask.distributed`` scheduler address (workers must see the same paths).
-    skip_existing : bool
-        Leave out rows whose six files are whole (resumes a killed build; every write is
-        atomic). Their vectors still enter Mean/Std.
-    sync : bool
-        fsync every file before its row is reported (the corpus job's default). False is
-        faster where fsync is slow (six files a row): a killed build still leaves only whole
-        files, but a power cut can leave a name without its data, which ``skip_existing``
-        sees and redoes.
-    progress : bool or Progress, optional
-        A progress line on stderr (default: when stderr is a terminal).
-    on_outcome : callable, optional
-        Called with each row's :class:`~dirinv._jobs.Outcome` as it finishes.
-
-    Returns
-    -------
-    BuildResult
-        The outcome of every row (failures name their row of index.csv and the reason),
-        Mean and Std, the target bone lengths.
-
-    Raises
-    ------
-    ValueError
-        A bad ``mode``, an index without HumanML3D's columns, a clip 000021 that cannot be
-        read (it sets the target skeleton). Bad rows do not raise: they are in ``errors``.
-
-    Examples
-    --------
-    >>> import tempfile, os
-    >>> from dirinv import humanml3d
-    >>> d = tempfile.mkdtemp()
-    >>> with open(os.path.join(d, "index.csv"), "w") as f:
-    ...     _ = f.write("source_path,start_frame,end_frame,new_name\\n"
-    ...                 "./pose_data/KIT/3/gone_poses.npy,0,10,000000.npy\\n")
-    >>> res = humanml3d.build(d, os.path.join(d, "index.csv"), d, os.path.join(d, "H"),
-    ...                       workers=1, progress=False)
-    >>> res.errors[0].split(": ", 1)[0].endswith("index.csv line 2 (000000.npy)")
-    True
-    """
-    if mode not in ("legacy", "dim"):
-        raise ValueError(f"`mode` must be 'legacy' or 'dim', got {mode!r}")
-    out_dir = Path(out)
-    rows = read_index(index, amass, humanact12)
-    for d in FOLDERS:
-        (out_dir / d).mkdir(parents=True, exist_ok=True)
-    lengths = _target_lengths(rows, out_dir, model, mode, skip_existing)
-    options: Dict[str, Any] = dict(out=out_dir, model=Path(model), mode=mode,
-                                   lengths=tuple(float(x) for x in lengths))  # fmt: skip
-    job = Job(
-        functools.partial(row_file, **options),
-        functools.partial(row_targets, out=out_dir),
-        sync=sync,
-        clean=[out_dir / d for d in FOLDERS],
-    )
-    if not isinstance(progress, Progress):
-        sizes = sum(os.stat(r).st_size for r in rows if os.path.isfile(r))
-        enabled = None if progress is None else bool(progress)
-        progress = Progress(len(rows), f"humanml3d {mode}", enabled, total_bytes=sizes)
-    outcomes = run_job(job, rows, workers=workers, scheduler=scheduler,
-                       skip_existing=skip_existing, progress=progress,
-                       on_outcome=on_outcome)  # fmt: skip
-    named: List[Tuple[str, Tuple[int, np.ndarray, np.ndarray]]] = []
-    for row, o in zip(rows, outcomes):
-        if o.error is not None:
-            continue
-        vec_paths = row_targets(row, out=out_dir)[4:]
-        got = o.row["moments"] if o.row is not None else _stored_moments(vec_paths)
-        named.extend(zip((p.name for p in vec_paths), got))
-    named.sort(key=lambda t: t[0])
-    mean = std = None
-    if named:
-        mean, std = mean_std([m for _, m in named])
-        write_output(Output(out_dir / "Mean.npy", mean), sync=sync)
-        write_output(Output(out_dir / "Std.npy", std), sync=sync)
-    return BuildResult(out_dir, outcomes, mean, std, np.asarray(lengths))
+    return mean.astype(dtype), std.astype(dtype)
