@@ -479,3 +479,30 @@ def test_build_272_cli_equals_the_python_api(tmp_path, models272, capsys):
         assert (tmp_path / "H" / rel).read_bytes() == (tmp_path / "C" / rel).read_bytes(), rel
     with pytest.raises(ValueError, match="`rep` must be 263 or 272"):
         humanml3d.build(tmp_path, tmp_path / "index.csv", models272, tmp_path / "X", rep=264)
+
+
+def test_their_shipped_amass_input_through_the_row_reader():
+    """Their datasets/amass_data/test.npz and test_t2m.csv give their output/smpl_85 (the
+    parameters after the frame step, crop, Z-up to Y-up and mirror). Quirk: the shipped
+    example was made at 60 fps (1287 frames of a 2575-frame 120-fps clip), not the 30 fps
+    their amass_process.py sets, so it is read here with target=60."""
+    from dirinv.humanml3d import _build, _build272
+
+    root = _checkout()
+    src = root / "datasets" / "amass_data" / "test.npz"
+    if not src.is_file():
+        pytest.skip(f"{src} is not in the checkout")
+    rows = _build.read_index(root / "test_t2m.csv", root)
+    assert [(r.start_frame, r.end_frame, r.new_name) for r in rows] == [
+        ("0.0", "1287.0", "000000.npy")
+    ]
+    row = _build.IndexRow(str(root / "test_t2m.csv"), 2, rows[0].source_path, "0.0", "1287.0",
+                          "000000.npy", str(src))  # fmt: skip
+    poses, trans, betas = _build272.row_smpl(row, "legacy", target=60)
+    for (p, t), name in (((poses, trans), "000000.npy"),
+                         (_build272.mirror_smpl(poses, trans), "M000000.npy")):  # fmt: skip
+        theirs = np.load(root / "output" / "smpl_85" / name)
+        assert len(theirs) == len(p) == 1287
+        np.testing.assert_allclose(p.reshape(len(p), -1), theirs[:, :66], atol=1e-6)
+        np.testing.assert_allclose(t, theirs[:, 72:75], atol=1e-6)
+        np.testing.assert_allclose(betas, theirs[0, 75:], atol=1e-6)

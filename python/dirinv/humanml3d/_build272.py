@@ -10,7 +10,9 @@ does them per row of the index and writes ``OUT/Representation_272/NEW_NAME`` an
 ``mode="legacy"`` follows their code (each *quirk* kept on purpose):
 
 1. frames: every ``int(fps / 30)``-th frame, ``ceil(T / step)`` of them (*quirk*: 100 fps
-   gives 33.3 fps, 50 fps stays 50 fps); under 30 fps the step is 0 and the row fails;
+   gives 33.3 fps, 50 fps stays 50 fps); under 30 fps the step is 0 and the row fails
+   (*quirk*: the example their repository ships, ``output/smpl_85/000000.npy``, was made
+   at 60 fps, 1287 frames of a 2575-frame 120-fps clip, not at the script's 30);
 2. the index's ``start_frame``/``end_frame`` count those 30-fps frames (their index is
    UniMoCap's ``h3d_to_h3d`` run with ``fps=30``; the numbers may be written ``0.0``), Python
    slicing ``[start:end]``; no per-dataset leading trim and no X negation (HumanML3D's
@@ -68,16 +70,17 @@ Y_UP = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])
 _NUM_BETAS = 10
 
 
-def legacy_step272(fps: float) -> int:
-    """``int(fps / 30)``, the frame step of ``amass_process.py``, at least 1.
+def legacy_step272(fps: float, target: int = FPS272) -> int:
+    """``int(fps / 30)``, the frame step of ``amass_process.py`` (``target`` is their
+    ``ex_fps``), at least 1.
 
     >>> legacy_step272(120.0), legacy_step272(100.0), legacy_step272(50.0)
     (4, 3, 1)
     """
-    k = int(fps / FPS272)
+    k = int(fps / target)
     if k < 1:
-        raise _bad(f"frame rate {fps:g} fps is under MotionStreamer's {FPS272} fps "
-                   "(int(fps / 30) = 0 frames per step)")  # fmt: skip
+        raise _bad(f"frame rate {fps:g} fps is under MotionStreamer's {target} fps "
+                   f"(int(fps / {target}) = 0 frames per step)")  # fmt: skip
     return k
 
 
@@ -119,9 +122,12 @@ def mirror_smpl(poses: np.ndarray, trans: np.ndarray) -> Tuple[np.ndarray, np.nd
     return out, t
 
 
-def row_smpl(row: IndexRow, mode: str) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """A row's Y-up parameters at 30 fps, cropped: poses (T, 22, 3), trans (T, 3), betas (10,)
-    (float32 values in float64 arrays in legacy, as their ``smpl_85``)."""
+def row_smpl(
+    row: IndexRow, mode: str, target: int = FPS272
+) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A row's Y-up parameters at ``target`` fps (their ``ex_fps``, 30), cropped: poses
+    (T, 22, 3), trans (T, 3), betas (10,) (float32 values in float64 arrays in legacy, as
+    their ``smpl_85``)."""
     if row.is_humanact12:
         raise _bad(f"{row.source_path} is a humanact12 clip: it has no SMPL parameters, and "
                    "HumanML3D-272 is made from AMASS only")  # fmt: skip
@@ -137,10 +143,10 @@ def row_smpl(row: IndexRow, mode: str) -> Tuple[np.ndarray, np.ndarray, np.ndarr
         raise _bad(f"{path}: 'poses' has {poses.shape[1]} numbers per frame, fewer than the "
                    "66 of 22 SMPL joints")  # fmt: skip
     if mode == "legacy":
-        step = legacy_step272(fps)
+        step = legacy_step272(fps, target)
         p, t = poses[::step, : 3 * NUM_JOINTS], trans[::step]
     else:
-        i, f = resample_times(len(poses), fps, FPS272)
+        i, f = resample_times(len(poses), fps, target)
         j = np.minimum(i + 1, len(poses) - 1)
         q = axis_angle_to_quat(poses[:, : 3 * NUM_JOINTS].reshape(len(poses), NUM_JOINTS, 3))
         p = quat_to_axis_angle(slerp(q[i], q[j], f[:, None])).reshape(len(i), -1)
@@ -148,7 +154,7 @@ def row_smpl(row: IndexRow, mode: str) -> Tuple[np.ndarray, np.ndarray, np.ndarr
     total = len(p)
     p, t = p[start:end], t[start:end]
     if len(p) < 2:
-        raise _bad(f"{path}: [{start}:{end}] of its {total} frames at {FPS272} fps leaves "
+        raise _bad(f"{path}: [{start}:{end}] of its {total} frames at {target} fps leaves "
                    f"{len(p)} frame(s); a 272 clip needs at least 2")  # fmt: skip
     _finite_rows(p, "poses", path)
     _finite_rows(t, "trans", path)
