@@ -636,7 +636,9 @@ def sections(quick: bool, notes: List[str]) -> List[Section]:
             quick,
             requires="torch",
         ),
-        module_section("humanml3d", "bench_humanml3d", "(f) HumanML3D 263-dim features", quick),
+        module_section(
+            "humanml3d", "bench_humanml3d", "(f) HumanML3D 263- and 272-dim features", quick
+        ),
         module_section(
             "corpus", "bench_corpus", "(g) corpus job, dirinv features end to end", quick
         ),

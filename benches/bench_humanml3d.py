@@ -22,6 +22,8 @@ projection of the full build (the index's 13,425 AMASS rows, 1.98 M frames, twic
 mirrors; humanact12's rows left out) on 1 and 16 cores (16: the one-core rate times 16, the
 job being one independent task per row), and with a checkout (``--humanml3d-repo`` or
 ``HUMANML3D_REPO``) their three notebooks run on the same corpus (``humanml3d_notebooks``).
+HumanML3D-272 rows (:func:`rep272_rows`): ``features272`` and its decoders, their shipped
+example with ``MOTIONSTREAMER_272_REPO``, and ``build(rep=272)`` of the same kind of corpus.
 """
 
 from __future__ import annotations
@@ -107,7 +109,7 @@ def run(quick: bool, repo: Optional[Path] = None) -> List[Dict[str, Any]]:
         repo = Path(os.environ["HUMANML3D_REPO"])
     dirinv.set_num_threads(1)
     try:
-        return feature_rows(quick, repo) + build_rows(quick, repo)
+        return feature_rows(quick, repo) + build_rows(quick, repo) + rep272_rows(quick)
     finally:
         dirinv.set_num_threads(0)
 
@@ -221,6 +223,104 @@ def build_rows(quick: bool, repo: Optional[Path]) -> List[Dict[str, Any]]:
     return [row]
 
 
+def _walk272(T: int, bm: Any) -> tuple:
+    """A turning, swinging SMPL clip (poses (T, 22, 3), Y-up) and its joints."""
+    a = np.linspace(0, 1, T)
+    rng = np.random.default_rng(0)
+    poses = np.zeros((T, 22, 3))
+    poses[:, 0, 1] = 1.5 * a
+    poses[:, 1:] = 0.3 * np.sin(a[:, None, None] * rng.uniform(2, 9, (1, 21, 3)) * T / 40)
+    full = np.zeros((T, bm.pose_width))
+    full[:, :66] = poses.reshape(T, 66)
+    trans = np.stack([np.sin(2 * a), 0.9 + 0 * a, 2 * a], -1)
+    return poses, bm.joints(full, trans)[:, :22]
+
+
+def rep272_rows(quick: bool) -> List[Dict[str, Any]]:
+    """HumanML3D-272: features272 (legacy, dim) and both decoders at 40, 200 and 1,000
+    frames of a synthetic SMPL-X clip; their shipped example (``MOTIONSTREAMER_272_REPO``,
+    a checkout of Li-xingXiao/272-dim-Motion-Representation) against their output; the whole
+    ``build(rep=272)`` of a synthetic corpus made for HumanML3D's first index rows."""
+    sys.path.insert(0, str(HERE.parent / "tests"))
+    from amass_synthetic import write_body_model, write_humanml3d_corpus
+
+    from dirinv.humanml3d import _build, _build272
+    from dirinv.io.body_model import load_body_model
+
+    repeats, min_time = (3, 0.05) if quick else (7, 0.3)
+    rows: List[Dict[str, Any]] = []
+    with tempfile.TemporaryDirectory(prefix="dirinv-hml272-") as tmp:
+        work = Path(tmp)
+        bm = load_body_model(write_body_model(work / "neutral.npz", 55, seed=9))
+        for t in [200] if quick else [40, 200, 1000]:
+            poses, joints = _walk272(t, bm)
+            row: Dict[str, Any] = {"row": "features272", "frames": t}
+            for mode in humanml3d.MODES:
+                enc = partial(humanml3d.features272, joints, poses, mode=mode)
+                row[f"{mode}_fps"] = t / _time(enc, repeats, min_time)
+            vecs = humanml3d.features272(joints, poses)
+            row["recover_fps"] = t / _time(partial(humanml3d.recover272, vecs), repeats, min_time)
+            smpl = partial(humanml3d.recover272_smpl, vecs)
+            row["recover_smpl_fps"] = t / _time(smpl, repeats, min_time)
+            rows.append(row)
+        checkout = os.environ.get("MOTIONSTREAMER_272_REPO")
+        out = Path(checkout or ".") / "output"
+        if checkout and (out / "Representation_272" / "000000.npy").is_file():
+            j = np.load(out / "smpl_85_face_z_transform_joints" / "000000.npy")[:, :22]
+            p = np.load(out / "smpl_85_face_z_transform" / "000000.npy")[:, :66]
+            theirs = np.load(out / "Representation_272" / "000000.npy")
+            sec = _time(partial(humanml3d.features272, j, p), repeats, min_time)
+            diff = float(np.abs(humanml3d.features272(j, p) - theirs).max())
+            rows.append({"row": "features272_example", "frames": len(j), "legacy_fps":
+                         len(j) / sec, "max_abs_diff": diff, "agree": diff < 2e-6})  # fmt: skip
+        n = 24 if quick else 200
+        index = write_humanml3d_corpus(work, _index_rows(n))
+        amass, model = work / "amass_data", work / "body_models" / "smplh"
+        (model / "neutral").mkdir(parents=True, exist_ok=True)
+        write_body_model(model / "neutral" / "model.npz", 55, seed=9)
+        idx = _build.read_index(index, amass)
+        t0 = time.perf_counter()
+        params = [_build272.row_smpl(r, "legacy") for r in idx]
+        t_read = time.perf_counter() - t0
+        frames = sum(len(p) for p, _, _ in params)
+        t0 = time.perf_counter()
+        for _ in range(2):  # a clip and its mirror
+            for r in idx:
+                _build272.row_file272(r, out=work / "W", model=model)
+        t_rows = (time.perf_counter() - t0) / 2
+        t0 = time.perf_counter()
+        res = humanml3d.build(amass, index, model, work / "H272", rep=272, workers=1,
+                              progress=False, sync=False)  # fmt: skip
+        t_build = time.perf_counter() - t0
+        assert not res.errors, res.errors[:3]
+        full = FULL_FRAMES * 30 / 20  # the same clips at 30 fps
+        one_core = full / (frames / t_build)
+        rows.append({
+            "row": "build272", "mode": "legacy", "clips": len(idx), "frames": frames,
+            "vectors": res.frames, "seconds": t_build, "read_fps": frames / t_read,
+            "fk_features_fps": 2 * frames / t_rows, "build_fps": frames / t_build,
+            "projected_full_1_core_s": one_core, "projected_full_16_cores_s": one_core / 16,
+        })  # fmt: skip
+    return rows
+
+
+def _print272(r: Dict[str, Any]) -> None:
+    if r["row"] == "features272":
+        print(f"272  T={r['frames']:5d}  legacy {r['legacy_fps']:11,.0f}  dim {r['dim_fps']:11,.0f}"
+              f"  recover {r['recover_fps']:11,.0f}  recover_smpl "
+              f"{r['recover_smpl_fps']:10,.0f}")  # fmt: skip
+    elif r["row"] == "features272_example":
+        print(f"272  their example ({r['frames']} frames): legacy {r['legacy_fps']:,.0f} "
+              f"frames/s, max |diff| {r['max_abs_diff']:.1e}")  # fmt: skip
+    else:
+        print(f"build --rep 272 of {r['clips']} clips ({r['frames']} frames at 30 fps, "
+              f"{r['vectors']} vectors with mirrors): {r['seconds']:.2f} s, "
+              f"{r['build_fps']:,.0f} frames/s; stages: read {r['read_fps']:,.0f}, FK + features "
+              f"{r['fk_features_fps']:,.0f} frames/s; full build projected "
+              f"{r['projected_full_1_core_s'] / 60:.1f} min on 1 core, "
+              f"{r['projected_full_16_cores_s']:.0f} s on 16")  # fmt: skip
+
+
 def main(argv: Optional[List[str]] = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one size, few repeats")
@@ -230,6 +330,9 @@ def main(argv: Optional[List[str]] = None) -> int:
     rows = run(args.quick, args.humanml3d_repo)
     print("frames/s, one thread")
     for r in rows:
+        if r["row"].startswith(("features272", "build272")):
+            _print272(r)
+            continue
         if r["row"] == "build":
             print(
                 f"build of {r['clips']} clips ({r['frames']} frames, {r['vectors']} vectors with "

@@ -46,10 +46,8 @@ import numpy as np
 from .._conventions import float_array
 from .._yaw import yaw_angle
 from ..rotations import (
-    axis_angle_to_quat,
     matrix_to_quat,
     quat_to_axis_angle,
-    quat_to_matrix,
     sixd_to_matrix,
 )
 from ..search import motion_direction
@@ -95,6 +93,34 @@ def rot_y(angle: Any) -> F64:
     [1.0, 0.0, 0.0]
     """
     return yaw_matrices(np.asarray(angle, dtype=np.float64))
+
+
+def aa_matrices(aa: F64) -> F64:
+    """Rotation matrices (..., 3, 3) of finite axis-angles (..., 3), by Rodrigues' formula
+    ``cos(t) I + sin(t) / t [a]x + (1 - cos(t)) / t^2 a a^T`` (series below t = 1e-4).
+
+    >>> np.round(aa_matrices(np.array([0.0, 0.0, np.pi / 2])), 12).tolist()
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    """
+    t2 = np.einsum("...i,...i->...", aa, aa)
+    t = np.sqrt(t2)
+    small = t < 1e-4
+    safe = np.where(small, 1.0, t)
+    c = np.cos(t)
+    s1 = np.where(small, 1.0 - t2 / 6.0, np.sin(t) / safe)
+    c1 = np.where(small, 0.5 - t2 / 24.0, (1.0 - c) / (safe * safe))
+    x, y, z = aa[..., 0], aa[..., 1], aa[..., 2]
+    out = np.empty(aa.shape[:-1] + (3, 3))
+    out[..., 0, 0] = c + c1 * x * x
+    out[..., 0, 1] = c1 * x * y - s1 * z
+    out[..., 0, 2] = c1 * x * z + s1 * y
+    out[..., 1, 0] = c1 * x * y + s1 * z
+    out[..., 1, 1] = c + c1 * y * y
+    out[..., 1, 2] = c1 * y * z - s1 * x
+    out[..., 2, 0] = c1 * x * z - s1 * y
+    out[..., 2, 1] = c1 * y * z + s1 * x
+    out[..., 2, 2] = c + c1 * z * z
+    return out
 
 
 def _rows6(m: F64) -> F64:
@@ -192,7 +218,7 @@ def features272(joints: Any, poses: Any, *, mode: str = "legacy") -> np.ndarray:
     if mode not in _MODES:
         raise ValueError(f"`mode` must be 'legacy' or 'dim', got {mode!r}")
     pos, aa = _inputs(joints, poses)
-    rot: F64 = np.asarray(quat_to_matrix(axis_angle_to_quat(aa)), dtype=np.float64)
+    rot = aa_matrices(aa)
     if mode == "legacy":
         face = rot_y(pelvis_heading(rot[0, 0]))
         rot[:, 0] = face @ rot[:, 0]
@@ -214,16 +240,16 @@ def encode(pos: F64, rot: F64, heading: F64) -> F64:
     pos[..., 0] -= pos[:, :1, 0]
     pos[..., 2] -= pos[:, :1, 2]
     turn = rot_y(heading)
-    local = np.einsum("tij,tkj->tki", turn, pos)
+    local = pos @ np.swapaxes(turn, -1, -2)
     out = np.zeros((T, WIDTH272))
     out[1:, 0:2] = np.einsum("tij,tj->ti", turn[:-1], root_step)[:, [0, 2]]
     out[0, 2:8] = _IDENTITY_ROWS
     out[1:, 2:8] = _rows6(rot_y(heading[1:] - heading[:-1]))
     out[:, LAYOUT272["local_positions"]] = local.reshape(T, -1)
     out[1:, LAYOUT272["local_velocities"]] = (local[1:] - local[:-1]).reshape(T - 1, -1)
-    rot = rot.copy()
-    rot[:, 0] = turn @ rot[:, 0]
-    out[:, LAYOUT272["local_rotations"]] = _rows6(rot).reshape(T, -1)
+    first = LAYOUT272["local_rotations"].start
+    out[:, first : first + 6] = _rows6(turn @ rot[:, 0])
+    out[:, first + 6 :] = rot[:, 1:, :2, :].reshape(T, -1)
     return out
 
 
