@@ -477,6 +477,10 @@ def test_build_272_cli_equals_the_python_api(tmp_path, models272, capsys):
     assert len(files) == 2 + 3 * 2
     for rel in files:
         assert (tmp_path / "H" / rel).read_bytes() == (tmp_path / "C" / rel).read_bytes(), rel
+    before = (tmp_path / "C/Std.npy").read_bytes()
+    assert cli.main([*args, "--skip-existing", "--workers", "1", "--no-sync"]) == 0
+    assert "0 rows written, 3 skipped" in capsys.readouterr().out
+    assert (tmp_path / "C/Std.npy").read_bytes() == before  # moments read back from the files
     with pytest.raises(ValueError, match="`rep` must be 263 or 272"):
         humanml3d.build(tmp_path, tmp_path / "index.csv", models272, tmp_path / "X", rep=264)
 
