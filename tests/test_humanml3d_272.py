@@ -191,6 +191,23 @@ def test_any_turn_about_the_vertical_gives_the_same_vectors(body):
                                    atol=1e-9)  # fmt: skip
 
 
+def test_face_z_in_parameter_space_or_on_the_joints_gives_the_same_vectors(body):
+    """Theirs turns root orientation and trans (face_z_transform) before the body model; ours
+    turns the joints: they differ by a horizontal offset (I - Q) J0, which the origin removes."""
+    poses, trans = walking(seed=5)
+    R0 = quat_to_matrix(axis_angle_to_quat(poses[0, 0]))
+    q = ry(-np.arctan2(R0[0, 2], R0[2, 2]))
+    turned = poses.copy()
+    roots = np.einsum("ij,tjk->tik", q, quat_to_matrix(axis_angle_to_quat(poses[:, 0])))
+    from dirinv.rotations import matrix_to_quat
+
+    turned[:, 0] = quat_to_axis_angle(matrix_to_quat(roots))
+    theirs = humanml3d.features272(fk(body, turned, trans @ q.T), turned)
+    ours = humanml3d.features272(fk(body, poses, trans), poses)
+    np.testing.assert_allclose(ours, theirs, atol=1e-12)
+    assert np.abs(np.arctan2(theirs[1:, 4], theirs[1:, 2])).max() < 0.2
+
+
 # ----------------------------------------------------------------------------- round trips
 
 
