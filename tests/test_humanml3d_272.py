@@ -279,6 +279,19 @@ def test_legacy_heading_snaps_where_the_pelvis_z_is_vertical_dim_does_not(body, 
     assert jump(dim) < 0.5 < 1.5 < jump(legacy)
 
 
+def test_normalize_takes_272_statistics():
+    rng = np.random.default_rng(7)
+    v = rng.normal(size=(5, 272))
+    mean, std = rng.normal(size=272), rng.uniform(0.5, 2, size=272)
+    n = humanml3d.normalize(v, mean, std)
+    np.testing.assert_allclose(n, (v - mean) / std)
+    np.testing.assert_allclose(humanml3d.denormalize(n, mean, std), v)
+    with pytest.raises(ValueError, match=r"\(\.\.\., 272\), got \(5, 263\)"):
+        humanml3d.normalize(v[:, :263], mean, std)
+    with pytest.raises(ValueError, match=r"\(263,\) or \(272,\)"):
+        humanml3d.normalize(v, mean[:270], std[:270])
+
+
 # ----------------------------------------------------------------------------- errors
 
 

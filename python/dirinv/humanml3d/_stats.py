@@ -1,4 +1,5 @@
-"""Normalisation of HumanML3D vectors with a corpus Mean/Std pair."""
+"""Normalisation of HumanML3D vectors (263, or 272 for HumanML3D-272) with a corpus Mean/Std
+pair."""
 
 from __future__ import annotations
 
@@ -10,12 +11,16 @@ from .._conventions import float_array
 
 
 def _pair(vecs: Any, mean: Any, std: Any) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    v = float_array(vecs, "vecs", 263)
-    m = float_array(mean, "mean", 263)
-    s = float_array(std, "std", 263)
+    width = np.shape(mean)[-1] if np.ndim(mean) == 1 else 263
+    if width not in (263, 272):
+        raise ValueError(f"mean must have shape (263,) or (272,) (HumanML3D-272), got "
+                         f"{np.shape(mean)}")  # fmt: skip
+    v = float_array(vecs, "vecs", width)
+    m = float_array(mean, "mean", width)
+    s = float_array(std, "std", width)
     for name, a in (("mean", m), ("std", s)):
         if a.ndim != 1:
-            raise ValueError(f"{name} must have shape (263,), got {a.shape}")
+            raise ValueError(f"{name} must have shape ({width},), got {a.shape}")
         bad = np.flatnonzero(~np.isfinite(a))
         if bad.size:
             raise ValueError(f"{name}[{bad[0]}] is not finite ({a[bad[0]]})")
@@ -33,14 +38,15 @@ def normalize(vecs: Any, mean: Any, std: Any) -> np.ndarray:
 
     Parameters
     ----------
-    vecs : array_like, shape (..., 263)
-        Feature vectors (:func:`dirinv.humanml3d.features`).
-    mean, std : array_like, shape (263,)
+    vecs : array_like, shape (..., 263) or (..., 272)
+        Feature vectors (:func:`dirinv.humanml3d.features`, or
+        :func:`dirinv.humanml3d.features272`: the width follows ``mean``).
+    mean, std : array_like, shape (263,) or (272,)
         The corpus statistics (HumanML3D's ``Mean.npy``/``Std.npy``); ``std`` all positive.
 
     Returns
     -------
-    ndarray, shape (..., 263)
+    ndarray, shape of ``vecs``
         float32 for float32 ``vecs`` (the statistics are cast), float64 otherwise.
 
     Raises
@@ -67,14 +73,14 @@ def denormalize(vecs: Any, mean: Any, std: Any) -> np.ndarray:
 
     Parameters
     ----------
-    vecs : array_like, shape (..., 263)
+    vecs : array_like, shape (..., 263) or (..., 272)
         Normalised vectors (a model's output, say).
-    mean, std : array_like, shape (263,)
+    mean, std : array_like, shape (263,) or (272,)
         The statistics they were normalised with.
 
     Returns
     -------
-    ndarray, shape (..., 263)
+    ndarray, shape of ``vecs``
         float32 for float32 ``vecs``, float64 otherwise.
 
     Raises
