@@ -145,7 +145,7 @@ def test_parsed_conventions_are_reused_only_for_the_same_exact_values():
     from dirinv import _yaw
 
     rng = np.random.default_rng(3)
-    q = random_quats(rng, (30,))
+    q = random_quats(rng, (300,))  # above the core's small-call path, which parses nothing
     calls = [
         ("x", None, False, "raise"),
         ("x", "z", True, "nan"),
