@@ -331,3 +331,21 @@ def test_drop_ins_take_any_batch_shape_on_invalid_and_keep_the_dtype():
         assert protomotions.calc_heading(q.to(dtype), True).dtype == dtype
     with pytest.raises(TypeError, match="`w_last` must be True or False"):
         protomotions.calc_heading(q, "yes")
+
+
+@pytest.mark.parametrize("dtype", [torch.float64, torch.float32])
+def test_mimickits_closed_form_heading_equals_the_isaacgym_drop_in(dtype):
+    """MimicKit's ``torch_util.calc_heading`` is ASE's angle in closed form,
+    ``atan2(2 (x y + w z), 1 - 2 (y^2 + z^2))``, and its heading quaternion
+    ``(0, 0, sin(h/2), cos(h/2))``: the drop-in gives the same to rounding (the table in
+    docs/conventions.md says so)."""
+    q = _normalize(torch.as_tensor(random_quats(np.random.default_rng(9), (500,)), dtype=dtype))
+    x, y, z, w = q.unbind(-1)  # theirs assume unit quaternions
+    h = torch.atan2(2 * (x * y + w * z), 1 - 2 * (y * y + z * z))
+    theirs_q = torch.stack([0 * h, 0 * h, torch.sin(h / 2), torch.cos(h / 2)], dim=-1)
+    tol = 1e-12 if dtype == torch.float64 else 5e-6
+    d = torch.remainder(isaacgym.calc_heading(q) - h + math.pi, 2 * math.pi) - math.pi
+    assert d.abs().max() < tol
+    ours = isaacgym.calc_heading_quat(q)
+    same = torch.minimum((ours - theirs_q).abs().amax(-1), (ours + theirs_q).abs().amax(-1))
+    assert same.max() < tol
