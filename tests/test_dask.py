@@ -31,7 +31,7 @@ def _corpus(folder: Path, copies: int) -> list:
     return cli.collect_paths([folder])
 
 
-def _job(out: Path) -> _jobs.Job:
+def _features_job(out: Path) -> _jobs.Job:
     return _jobs.Job(
         functools.partial(_tasks.features_file, out_dir=out),
         functools.partial(_tasks.features_targets, out_dir=out),
@@ -71,7 +71,7 @@ def test_cluster_job_is_the_local_job_byte_for_byte(tmp_path, cluster, capsys):
     paths = _corpus(tmp_path / "in", copies=1)
     (tmp_path / "in" / "bad.txt").write_text("{ not json")
     paths = cli.collect_paths([tmp_path / "in"])
-    local = _jobs.run_job(_job(tmp_path / "local"), paths, workers=1)
+    local = _jobs.run_job(_features_job(tmp_path / "local"), paths, workers=1)
     argv = ["features", str(tmp_path / "in"), "--out", str(tmp_path / "dask")]
     assert cli.main(argv + ["--scheduler", c.scheduler_address]) == 1  # the bad file
     io = capsys.readouterr()
@@ -96,12 +96,12 @@ def test_a_killed_worker_is_retried_and_nothing_is_lost_or_twice(tmp_path, clust
             killed.append(outcome.path)
 
     res = _jobs.run_job(
-        _job(tmp_path / "dask"), paths, scheduler=c.scheduler_address, on_outcome=kill_one
+        _features_job(tmp_path / "dask"), paths, scheduler=c.scheduler_address, on_outcome=kill_one
     )
     assert killed
     assert [r.path for r in res] == [str(p) for p in paths]
     assert all(r.error is None for r in res), [r.error for r in res if r.error]
-    _jobs.run_job(_job(tmp_path / "local"), paths, workers=1)
+    _jobs.run_job(_features_job(tmp_path / "local"), paths, workers=1)
     assert _tree(tmp_path / "dask") == _tree(tmp_path / "local")
     c.wait_for_workers(2, timeout=60)  # the nanny restarted it
 
@@ -159,6 +159,86 @@ def test_a_search_direction_is_refused_for_dask_arrays():
         dd.canonicalize(q, "auto")
 
 
+def _bad_clip():
+    """250 frames with a zero row at frame 203 and a NaN one at 230: in the fourth chunk of
+    60, never the first."""
+    q = np.random.default_rng(7).normal(size=(250, 4))
+    q[203] = 0.0
+    q[230, 1] = np.nan
+    return q
+
+
+@pytest.mark.parametrize("fn", PER_FRAME)
+def test_on_invalid_nan_matches_numpy_on_a_bad_row_in_a_later_chunk(fn):
+    da = pytest.importorskip("dask.array")
+    import dirinv.dask as dd
+
+    q = _bad_clip()
+    got = getattr(dd, fn)(da.from_array(q, chunks=(60, 4)), "z", on_invalid="nan").compute()
+    want = getattr(dirinv, fn)(q, "z", on_invalid="nan")
+    assert np.array_equal(np.isnan(got), np.isnan(want))
+    assert np.isnan(got[203]).all() and np.isnan(got[230]).all()
+    assert np.allclose(got, want, rtol=0, atol=1e-13, equal_nan=True)
+
+
+def test_on_invalid_nan_in_to_invariant_and_yaw_rate():
+    da = pytest.importorskip("dask.array")
+    import dirinv.dask as dd
+
+    q = _bad_clip()
+    v = np.random.default_rng(8).normal(size=(250, 3, 3))
+    v[100, 2, 0] = np.inf  # a bad vector: only that vector is NaN
+    dq, dv = da.from_array(q[:, None], chunks=(60, 1, 4)), da.from_array(v, chunks=(60, 3, 3))
+    got = dd.to_invariant(dq, dv, "x", on_invalid="nan").compute()
+    want = dirinv.to_invariant(q[:, None], v, "x", on_invalid="nan")
+    assert np.allclose(got, want, rtol=0, atol=1e-13, equal_nan=True)
+    assert np.isnan(got[100, 2]).all() and not np.isnan(got[100, :2]).any()
+    rate = dd.yaw_rate(da.from_array(q, chunks=(60, 4)), "x", 0.1, on_invalid="nan").compute()
+    assert set(np.flatnonzero(np.isnan(rate))) == {202, 203, 229, 230}
+
+
+@pytest.mark.parametrize("fn", PER_FRAME + ["to_invariant"])
+def test_on_invalid_raise_is_lazy_and_names_the_row_in_the_whole_array(fn):
+    da = pytest.importorskip("dask.array")
+    import dirinv.dask as dd
+
+    q = _bad_clip()
+    dq = da.from_array(q, chunks=(60, 4))
+    if fn == "to_invariant":
+        v = da.from_array(np.ones((250, 2, 3)), chunks=(60, 2, 3))
+        lazy = dd.to_invariant(dq[:, None], v, "x")  # "raise" is the default
+    else:
+        lazy = getattr(dd, fn)(dq, "x")  # building the graph reads no row: no error
+    with pytest.raises(ValueError, match=r"quat\[203(, 0)?\] has zero norm"):
+        lazy.compute()
+    # the chunks without a bad row compute, and the NumPy API's error is the same one
+    assert np.isfinite(lazy[:180].compute()).all()
+    with pytest.raises(ValueError, match=r"quat\[203\] has zero norm"):
+        dirinv.canonicalize(q, "x")
+
+
+def test_on_invalid_raise_names_a_later_row_of_its_own_chunk():
+    da = pytest.importorskip("dask.array")
+    import dirinv.dask as dd
+
+    q = _bad_clip()
+    q[203] = (0.0, 0.0, 0.0, 1.0)
+    with pytest.raises(ValueError, match=r"quat\[230\] is not finite"):
+        dd.yaw_angle(da.from_array(q, chunks=(60, 4)), "x").compute()
+
+
+def test_a_bad_on_invalid_is_refused_when_the_graph_is_built():
+    da = pytest.importorskip("dask.array")
+    import dirinv.dask as dd
+
+    q = da.from_array(np.tile([0.0, 0, 0, 1], (4, 1)), chunks=2)
+    for fn in PER_FRAME:
+        with pytest.raises(ValueError, match="on_invalid"):
+            getattr(dd, fn)(q, "x", on_invalid="skip")
+    with pytest.raises(ValueError, match="on_invalid"):
+        dd.to_invariant(q[:, None], da.ones((4, 1, 3), chunks=2), on_invalid="ignore")
+
+
 def test_dask_stays_optional():
     code = (
         "import sys; import dirinv; "
@@ -182,18 +262,19 @@ def test_a_dask_task_syncs_its_outputs_and_folder_before_returning(tmp_path, mon
     synced = []
     monkeypatch.setattr(_jobs, "fsync_path", lambda p: synced.append(os.path.abspath(p)))
     out = tmp_path / "out"
-    o = _jobs.run_one_on_dask(_job(out), 0, SAMPLES[0])
+    o = _jobs.run_one_on_dask(_features_job(out), 0, SAMPLES[0])
     assert o.error is None and len(o.outputs) == 1
     assert synced == [os.path.abspath(o.outputs[0]), str(out)]
     synced.clear()
-    assert _jobs.run_one_on_dask(replace(_job(out), sync=False), 0, SAMPLES[0]).error is None
+    unsynced = replace(_features_job(out), sync=False)
+    assert _jobs.run_one_on_dask(unsynced, 0, SAMPLES[0]).error is None
     assert synced == []
 
     def broken(path):
         raise OSError(5, "Input/output error")
 
     monkeypatch.setattr(_jobs, "fsync_path", broken)
-    o = _jobs.run_one_on_dask(_job(out), 0, SAMPLES[1])
+    o = _jobs.run_one_on_dask(_features_job(out), 0, SAMPLES[1])
     assert o.error == f"{o.outputs[0]}: input/output error"
 
 
@@ -245,5 +326,5 @@ def test_a_dask_worker_computes_its_next_file_while_a_task_syncs(tmp_path, monke
 
 
 def _run_local(out: Path, paths: list) -> Path:
-    _jobs.run_job(_job(out), paths, workers=1)
+    _jobs.run_job(_features_job(out), paths, workers=1)
     return out

@@ -22,6 +22,7 @@ from ._conventions import (
     result_dtype,
     up_index,
 )
+from ._docstrings import shared_doc
 
 __all__ = ["multiply", "rotate", "up_in_root"]
 
@@ -32,6 +33,7 @@ _ROTATE, _MULTIPLY = 0, 1
 _POLICY = {"raise": "raise", "nan": "nan"}
 
 
+@shared_doc("numpy")
 def multiply(
     a: Any,
     b: Any,
@@ -47,13 +49,11 @@ def multiply(
     a, b : array_like, shape (..., 4)
         Batch shapes broadcast as in NumPy.
     scalar_first : bool
-        Layout of both inputs and of the result.
+        {scalar_first}
     out : ndarray, shape (broadcast batch..., 4), optional
-        After a ``KeyboardInterrupt`` (Ctrl-C), the rows before the interrupt are written
-        and the rest are unspecified.
+        {out}
     on_invalid : {"raise", "nan"}
-        A zero-norm or non-finite row of ``a`` or ``b`` raises ``ValueError`` naming it
-        ("raise"), or gives a NaN output row ("nan").
+        {on_invalid}
 
     Returns
     -------
@@ -98,6 +98,7 @@ def multiply(
     return res
 
 
+@shared_doc("numpy")
 def rotate(
     quat: Any,
     vectors: Any,
@@ -115,12 +116,11 @@ def rotate(
         Batch shapes broadcast: ``quat`` (T, 1, 4) with ``vectors`` (T, J, 3) rotates the J
         vectors of frame t by ``quat[t]`` without copying the quaternions.
     scalar_first : bool
+        {scalar_first}
     out : ndarray, shape (broadcast batch..., 3), optional
-        After a ``KeyboardInterrupt``, the rows before the interrupt are written and the
-        rest are unspecified.
+        {out}
     on_invalid : {"raise", "nan"}
-        "nan": a bad quaternion row makes its vectors NaN, a non-finite vector only that
-        vector; "raise": ``ValueError`` naming the first bad row.
+        {on_invalid}
 
     Returns
     -------
@@ -155,6 +155,7 @@ def rotate(
     return res
 
 
+@shared_doc("numpy")
 def up_in_root(
     quat: Any, *, up: str = "y", scalar_first: bool = False, on_invalid: str = "raise"
 ) -> np.ndarray:
@@ -168,9 +169,11 @@ def up_in_root(
     quat : array_like, shape (..., 4)
         Root orientations (need not be unit).
     up : {"y", "z"}
+        World vertical.
     scalar_first : bool
+        {scalar_first}
     on_invalid : {"raise", "nan"}
-        Bad rows raise ``ValueError`` ("raise") or give NaN vectors ("nan").
+        {on_invalid}
 
     Returns
     -------

@@ -39,6 +39,7 @@ from ._batch import (
 )
 from ._conventions import ON_INVALID, Vector3, parse_choice, result_dtype
 from ._direction import KEYWORDS, resolve_direction
+from ._docstrings import shared_doc
 from .motion import quat_source
 
 __all__ = [
@@ -116,6 +117,7 @@ def _rows_call(
     return scalar_or_array(res, out)
 
 
+@shared_doc("numpy")
 def yaw_angle(
     quat: Any,
     direction: Any = "x",
@@ -138,20 +140,11 @@ def yaw_angle(
     ----------
     quat : array_like, shape (..., 4), or Motion
         Root orientations (need not be unit).
-    direction : str, array_like of shape (3,), or MotionDirection
-        "x" (facing, DIF), another axis name, a root-frame 3-vector (DIM), "auto", "exact"
-        or "grid" (searched over ``quat`` as one clip), "facing"/"lateral" for a Motion.
-    up : {"y", "z"} or None
-        World vertical; None is "y", or a Motion's own.
-    scalar_first : bool
-        Quaternion layout: (w, x, y, z) if True, (x, y, z, w) if False.
+    {conventions}
     out : ndarray, shape (...), optional
-        Preallocated C-contiguous result of the input's dtype. If the call is interrupted
-        (Ctrl-C: ``KeyboardInterrupt``), the rows before the interrupt are written and the
-        rest are unspecified (this holds for every ``out`` of this module).
+        {out}
     on_invalid : {"raise", "nan"}
-        Bad rows (NaN, infinity, zero norm) raise ``ValueError`` ("raise"), or give NaN
-        output rows ("nan").
+        {on_invalid}
 
     Returns
     -------
@@ -178,6 +171,7 @@ def yaw_angle(
     return _rows_call(_core.yaw_angle, quat, direction, up, scalar_first, 0, out, on_invalid)
 
 
+@shared_doc("numpy")
 def yaw_quat(
     quat: Any,
     direction: Any = "x",
@@ -196,8 +190,11 @@ def yaw_quat(
     Parameters
     ----------
     quat : array_like, shape (..., 4), or Motion
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : ndarray, shape (..., 4), optional
+        {out}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -222,6 +219,7 @@ def yaw_quat(
     return res
 
 
+@shared_doc("numpy")
 def canonicalize(
     quat: Any,
     direction: Any = "x",
@@ -240,8 +238,11 @@ def canonicalize(
     Parameters
     ----------
     quat : array_like, shape (..., 4), or Motion
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : ndarray, shape (..., 4), optional
+        {out}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -266,6 +267,7 @@ def canonicalize(
     return res
 
 
+@shared_doc("numpy")
 def clearance(
     quat: Any,
     direction: Any = "x",
@@ -284,8 +286,11 @@ def clearance(
     Parameters
     ----------
     quat : array_like, shape (..., 4), or Motion
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : ndarray, shape (...), optional
+        {out}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -307,6 +312,7 @@ def clearance(
     return _rows_call(_core.clearance, quat, direction, up, scalar_first, 0, out, on_invalid)
 
 
+@shared_doc("numpy")
 def to_invariant(
     quat: Any,
     vectors: Any,
@@ -329,8 +335,11 @@ def to_invariant(
     quat : array_like, shape (..., 4), or Motion
     vectors : array_like, shape (..., 3)
         Batch shapes broadcast with ``quat``'s.
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : ndarray, shape (broadcast batch..., 3), optional
+        {out}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -366,6 +375,7 @@ def to_invariant(
     return res
 
 
+@shared_doc("numpy")
 def canonicalize_with_vectors(
     quat: Any,
     vectors: Any,
@@ -387,9 +397,11 @@ def canonicalize_with_vectors(
     quat : array_like, shape (T..., 4), or Motion
     vectors : array_like, shape (T..., J, 3)
         One group of J vectors per quaternion (the batch of ``quat`` plus one axis).
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : (ndarray, ndarray), optional
         Preallocated ``(quat_out (T..., 4), vectors_out (T..., J, 3))``.
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------

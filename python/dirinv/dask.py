@@ -12,6 +12,11 @@ Across frames: :func:`yaw_rate` and :func:`velocity` are forward differences
 (``T - 1`` rows, as in :func:`dirinv.features`), taken after the per-frame step with Dask's
 own slicing, so the difference that spans two chunks is there and correct.
 
+Bad rows are handled as in the NumPy API (``on_invalid="raise"`` or ``"nan"``), lazily:
+"raise" raises when the chunk holding the bad row is computed, naming the row's index in
+the whole array. There is no ``out=``: results are lazy arrays (``dask.array.store``
+writes them into one).
+
 The direction must be known up front: an axis name (``"x"``, ``"-z"``) or a 3-vector. The
 searches (``"auto"``, ``"exact"``, ``"grid"``) look at the whole clip and "facing"/"lateral"
 need a Motion: resolve them first (``dirinv.motion_direction(motion).direction``).
@@ -30,12 +35,14 @@ True
 
 from __future__ import annotations
 
+import re
 from typing import Any, Callable, Optional
 
 import numpy as np
 
-from ._conventions import wrap
+from ._conventions import ON_INVALID, parse_choice, wrap
 from ._direction import SEARCHES, parse_direction_spec, resolve_direction
+from ._docstrings import shared_doc
 from ._yaw import canonicalize as _canonicalize
 from ._yaw import clearance as _clearance
 from ._yaw import to_invariant as _to_invariant
@@ -85,26 +92,63 @@ def _aligned(b: np.ndarray) -> np.ndarray:
     return np.require(b, requirements=["C", "A"])
 
 
+#: The row a NumPy-API error names, at the start of its message: ``quat[3, 1] has ...``.
+_ROW = re.compile(r"^(?P<arg>[a-z_]+)\[(?P<frame>\d+)")
+
+
+def _blockwise(fn: Callable[..., Any], block_info: Any) -> Callable[..., Any]:
+    """``fn`` on a block, with the first bad row (``on_invalid="raise"``) named by its index
+    in the whole array: the NumPy API names it within the block, which starts at frame
+    ``block_info[0]["array-location"][0][0]``."""
+    start = block_info[0]["array-location"][0][0] if block_info else 0
+
+    def call(*blocks: np.ndarray) -> Any:
+        try:
+            return fn(*(_aligned(b) for b in blocks))
+        except ValueError as e:
+            m = _ROW.match(str(e))
+            if m is None or not start:
+                raise
+            frame = int(m.group("frame")) + start
+            text = f"{m.group('arg')}[{frame}" + str(e)[m.end() :]
+            raise ValueError(text) from None
+
+    return call
+
+
 def _per_frame(fn: Callable[..., Any], quat: Any, width: int, **kw: Any) -> Any:
     q = _frames(quat, "quat", 4)
     chunks = q.chunks[:-1] + (((width,),) if width else ())
     drop = () if width else (q.ndim - 1,)
-    return da.map_blocks(
-        lambda b: fn(_aligned(b), **kw), q, dtype=q.dtype, chunks=chunks, drop_axis=drop or None
-    )
+
+    def block(b: np.ndarray, block_info: Any = None) -> Any:
+        return _blockwise(lambda x: fn(x, **kw), block_info)(b)
+
+    return da.map_blocks(block, q, dtype=q.dtype, chunks=chunks, drop_axis=drop or None)
 
 
+def _policy(on_invalid: Any) -> str:
+    """``on_invalid`` checked when the graph is built (the rows only when it is computed)."""
+    return parse_choice(on_invalid, "on_invalid", ON_INVALID)
+
+
+@shared_doc("dask")
 def yaw_angle(
-    quat: Any, direction: Any = "x", *, up: Optional[str] = None, scalar_first: bool = False
+    quat: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    on_invalid: str = "raise",
 ) -> Any:
     """:func:`dirinv.yaw_angle` per frame: (T, ..., 4) quaternions -> (T, ...) radians.
 
     Parameters
     ----------
     quat : dask array, shape (T, ..., 4)
-    direction : str or array_like of 3 floats
-        An axis name or a vector (not a search: see the module docstring).
-    up, scalar_first : as :func:`dirinv.yaw_angle`.
+    {conventions}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -118,19 +162,27 @@ def yaw_angle(
     [-0.5, -0.5, -0.5, -0.5]
     """
     d = _direction(direction, up, scalar_first)
-    return _per_frame(_yaw_angle, quat, 0, direction=d, up=up, scalar_first=scalar_first)
+    kw = {"direction": d, "up": up, "scalar_first": scalar_first, "on_invalid": _policy(on_invalid)}
+    return _per_frame(_yaw_angle, quat, 0, **kw)
 
 
+@shared_doc("dask")
 def clearance(
-    quat: Any, direction: Any = "x", *, up: Optional[str] = None, scalar_first: bool = False
+    quat: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    on_invalid: str = "raise",
 ) -> Any:
     """:func:`dirinv.clearance` per frame: (T, ..., 4) -> (T, ...) radians.
 
     Parameters
     ----------
     quat : dask array, shape (T, ..., 4)
-    direction : str or array_like of 3 floats
-    up, scalar_first : as :func:`dirinv.clearance`.
+    {conventions}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -144,19 +196,27 @@ def clearance(
     1.5707963267948966
     """
     d = _direction(direction, up, scalar_first)
-    return _per_frame(_clearance, quat, 0, direction=d, up=up, scalar_first=scalar_first)
+    kw = {"direction": d, "up": up, "scalar_first": scalar_first, "on_invalid": _policy(on_invalid)}
+    return _per_frame(_clearance, quat, 0, **kw)
 
 
+@shared_doc("dask")
 def yaw_quat(
-    quat: Any, direction: Any = "x", *, up: Optional[str] = None, scalar_first: bool = False
+    quat: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    on_invalid: str = "raise",
 ) -> Any:
     """:func:`dirinv.yaw_quat` per frame: (T, ..., 4) -> (T, ..., 4).
 
     Parameters
     ----------
     quat : dask array, shape (T, ..., 4)
-    direction : str or array_like of 3 floats
-    up, scalar_first : as :func:`dirinv.yaw_quat`.
+    {conventions}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -171,19 +231,27 @@ def yaw_quat(
     True
     """
     d = _direction(direction, up, scalar_first)
-    return _per_frame(_yaw_quat, quat, 4, direction=d, up=up, scalar_first=scalar_first)
+    kw = {"direction": d, "up": up, "scalar_first": scalar_first, "on_invalid": _policy(on_invalid)}
+    return _per_frame(_yaw_quat, quat, 4, **kw)
 
 
+@shared_doc("dask")
 def canonicalize(
-    quat: Any, direction: Any = "x", *, up: Optional[str] = None, scalar_first: bool = False
+    quat: Any,
+    direction: Any = "x",
+    *,
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    on_invalid: str = "raise",
 ) -> Any:
     """:func:`dirinv.canonicalize` per frame: (T, ..., 4) -> (T, ..., 4) yaw-free rotations.
 
     Parameters
     ----------
     quat : dask array, shape (T, ..., 4)
-    direction : str or array_like of 3 floats
-    up, scalar_first : as :func:`dirinv.canonicalize`.
+    {conventions}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -198,9 +266,11 @@ def canonicalize(
     True
     """
     d = _direction(direction, up, scalar_first)
-    return _per_frame(_canonicalize, quat, 4, direction=d, up=up, scalar_first=scalar_first)
+    kw = {"direction": d, "up": up, "scalar_first": scalar_first, "on_invalid": _policy(on_invalid)}
+    return _per_frame(_canonicalize, quat, 4, **kw)
 
 
+@shared_doc("dask")
 def to_invariant(
     quat: Any,
     vectors: Any,
@@ -208,6 +278,7 @@ def to_invariant(
     *,
     up: Optional[str] = None,
     scalar_first: bool = False,
+    on_invalid: str = "raise",
 ) -> Any:
     """:func:`dirinv.to_invariant` per frame: vectors (T, ..., 3) by the yaw of quat.
 
@@ -217,8 +288,9 @@ def to_invariant(
         Same number of axes as ``vectors``, broadcasting on the middle ones (``q[:, None]``
         for (T, J, 3) vectors); rechunked along frames to the chunks of ``vectors``.
     vectors : dask array, shape (T, ..., 3)
-    direction : str or array_like of 3 floats
-    up, scalar_first : as :func:`dirinv.to_invariant`.
+    {conventions}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -234,6 +306,7 @@ def to_invariant(
     True
     """
     d = _direction(direction, up, scalar_first)
+    policy = _policy(on_invalid)
     v = _frames(vectors, "vectors", 3)
     q = _frames(quat, "quat", 4)
     if q.ndim != v.ndim or q.shape[0] != v.shape[0]:
@@ -242,12 +315,17 @@ def to_invariant(
         )
     q = q.rechunk({0: v.chunks[0]})
 
-    def block(qb: np.ndarray, vb: np.ndarray) -> np.ndarray:
-        return _to_invariant(_aligned(qb), _aligned(vb), d, up=up, scalar_first=scalar_first)
+    def pair(qb: np.ndarray, vb: np.ndarray) -> np.ndarray:
+        return _to_invariant(qb, vb, d, up=up, scalar_first=scalar_first, on_invalid=policy)
+
+    def block(qb: np.ndarray, vb: np.ndarray, block_info: Any = None) -> np.ndarray:
+        res: np.ndarray = _blockwise(pair, block_info)(qb, vb)
+        return res
 
     return da.map_blocks(block, q, v, dtype=np.result_type(q.dtype, v.dtype), chunks=v.chunks)
 
 
+@shared_doc("dask")
 def yaw_rate(
     quat: Any,
     direction: Any,
@@ -255,6 +333,7 @@ def yaw_rate(
     *,
     up: Optional[str] = None,
     scalar_first: bool = False,
+    on_invalid: str = "raise",
 ) -> Any:
     """The ``yaw_rate`` feature of :func:`dirinv.features`: ``wrap(theta[t] - theta[t+1]) / dt``.
 
@@ -263,9 +342,16 @@ def yaw_rate(
     quat : dask array, shape (T, 4)
         Root orientations, any chunks along frames.
     direction : str or array_like of 3 floats
+        {direction}
     frame_time : float
         ``dt`` in seconds.
-    up, scalar_first : as :func:`dirinv.yaw_angle`.
+    up : {"y", "z"} or None
+        {up}
+    scalar_first : bool
+        {scalar_first}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
+        A NaN frame makes both differences it is part of NaN.
 
     Returns
     -------
@@ -280,7 +366,7 @@ def yaw_rate(
     >>> dirinv.dask.yaw_rate(da.from_array(q, chunks=2), "x", 0.5).compute().round(9).tolist()
     [0.2, 0.2, 0.2, 0.2, 0.2]
     """
-    theta = yaw_angle(quat, direction, up=up, scalar_first=scalar_first)
+    theta = yaw_angle(quat, direction, up=up, scalar_first=scalar_first, on_invalid=on_invalid)
     diff = theta[:-1] - theta[1:]  # Dask slicing: pairs that span two chunks are kept
     return diff.map_blocks(lambda b: wrap(b) / float(frame_time), dtype=theta.dtype)
 

@@ -44,6 +44,7 @@ from ._conventions import (
     parse_flag,
     parse_up,
 )
+from ._docstrings import shared_doc
 from .motion import Motion, motion_conventions
 
 __all__ = [
@@ -431,6 +432,7 @@ def _threshold(min_clearance: Any) -> float:
 # ----------------------------------------------------------------------------- public API
 
 
+@shared_doc("numpy")
 def motion_direction(
     quat: Any,
     *,
@@ -468,11 +470,10 @@ def motion_direction(
     min_clearance : float
         Threshold of ``method="auto"``, radians (default 30 degrees).
     up : {"y", "z"} or None
-        World vertical; None is "y" for arrays and a Motion's own ``up`` (an explicit ``up``
-        that contradicts a Motion's raises ``ValueError``).
+        {up}
     scalar_first : bool
-        Quaternion layout: (w, x, y, z) if True, (x, y, z, w) if False (a Motion's are
-        (x, y, z, w): True raises ``ValueError`` for one).
+        {scalar_first}
+        A Motion's quaternions are (x, y, z, w): True raises ``ValueError`` for one.
     facing, lateral : str or array_like, shape (3,), optional
         Root axes of the automatic policy, defaults "x" and "z" (a Motion's own axes). They
         also fix the sign of the exact answer (it points along ``facing`` where it can).

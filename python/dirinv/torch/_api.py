@@ -11,6 +11,7 @@ tensor(0.)
 
 from __future__ import annotations
 
+import math
 from typing import Any, Optional, Tuple
 
 import torch
@@ -18,6 +19,7 @@ from torch import Tensor
 
 from .. import _quat, _yaw, search
 from .._batch import frames_plan
+from .._docstrings import shared_doc
 from . import _core_path, _pure
 from ._tensors import (
     as_input,
@@ -74,6 +76,7 @@ def _rows(
     return deliver(res, out)
 
 
+@shared_doc("torch")
 def yaw_angle(
     quat: Any,
     direction: Any = "x",
@@ -89,21 +92,11 @@ def yaw_angle(
     ----------
     quat : Tensor, shape (..., 4)
         Root orientations (need not be unit), any device.
-    direction : str, 3-vector, or MotionDirection
-        As in :func:`dirinv.yaw_angle` ("x" is the facing axis, DIF).
-    up : {"y", "z"} or None
-        World vertical; None is "y".
-    scalar_first : bool
-        (w, x, y, z) if True, (x, y, z, w) if False.
+    {conventions}
     out : Tensor, shape (...), optional
-        Written in place (contiguous, dtype and device of the result).
+        {out}
     on_invalid : {"raise", "nan"}
-        Bad rows (NaN, infinity, zero norm) raise, or give NaN output rows (a bad
-        quaternion: all of its outputs; a bad vector: that vector). "raise" on the CPU is
-        the NumPy API's ``ValueError`` naming the first bad row; on another device (CUDA)
-        and under ``torch.compile`` it is a device-side ``torch._assert_async`` (no host
-        synchronisation; a ``RuntimeError`` naming the argument, on CUDA at the next
-        synchronisation).
+        {on_invalid}
 
     Returns
     -------
@@ -120,6 +113,7 @@ def yaw_angle(
     return _rows("yaw_angle", quat, direction, up, scalar_first, out, on_invalid)
 
 
+@shared_doc("torch")
 def yaw_quat(
     quat: Any,
     direction: Any = "x",
@@ -134,8 +128,11 @@ def yaw_quat(
     Parameters
     ----------
     quat : Tensor, shape (..., 4)
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : Tensor, shape (..., 4), optional
+        {out}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -152,6 +149,7 @@ def yaw_quat(
     return _rows("yaw_quat", quat, direction, up, scalar_first, out, on_invalid)
 
 
+@shared_doc("torch")
 def canonicalize(
     quat: Any,
     direction: Any = "x",
@@ -166,8 +164,11 @@ def canonicalize(
     Parameters
     ----------
     quat : Tensor, shape (..., 4)
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : Tensor, shape (..., 4), optional
+        {out}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -184,6 +185,7 @@ def canonicalize(
     return _rows("canonicalize", quat, direction, up, scalar_first, out, on_invalid)
 
 
+@shared_doc("torch")
 def clearance(
     quat: Any,
     direction: Any = "x",
@@ -198,8 +200,11 @@ def clearance(
     Parameters
     ----------
     quat : Tensor, shape (..., 4)
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : Tensor, shape (...), optional
+        {out}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -216,6 +221,7 @@ def clearance(
     return _rows("clearance", quat, direction, up, scalar_first, out, on_invalid)
 
 
+@shared_doc("torch")
 def multiply(
     a: Any,
     b: Any,
@@ -231,9 +237,11 @@ def multiply(
     a, b : Tensor, shape (..., 4)
         Batch shapes broadcast.
     scalar_first : bool
+        {scalar_first}
     out : Tensor, shape (broadcast batch..., 4), optional
+        {out}
     on_invalid : {"raise", "nan"}
-        As in :func:`yaw_angle`.
+        {on_invalid}
 
     Returns
     -------
@@ -276,6 +284,7 @@ def _pair(x: Any, xn: str, xl: int, y: Any, yn: str, yl: int) -> Tuple[Tensor, T
     return as_input(x, xn, xl, device), as_input(y, yn, yl, device)
 
 
+@shared_doc("torch")
 def rotate(
     quat: Any,
     vectors: Any,
@@ -292,9 +301,11 @@ def rotate(
     vectors : Tensor or array_like, shape (..., 3)
         Batch shapes broadcast with ``quat``'s.
     scalar_first : bool
+        {scalar_first}
     out : Tensor, shape (broadcast batch..., 3), optional
+        {out}
     on_invalid : {"raise", "nan"}
-        As in :func:`yaw_angle`.
+        {on_invalid}
 
     Returns
     -------
@@ -325,6 +336,7 @@ def rotate(
     return deliver(res, out)
 
 
+@shared_doc("torch")
 def to_invariant(
     quat: Any,
     vectors: Any,
@@ -343,8 +355,11 @@ def to_invariant(
     quat : Tensor, shape (..., 4)
     vectors : Tensor or array_like, shape (..., 3)
         Batch shapes broadcast with ``quat``'s: (T, 1, 4) with (T, J, 3) is the usual use.
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : Tensor, shape (broadcast batch..., 3), optional
+        {out}
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -378,6 +393,7 @@ def to_invariant(
     return deliver(res, out)
 
 
+@shared_doc("torch")
 def canonicalize_with_vectors(
     quat: Any,
     vectors: Any,
@@ -396,9 +412,11 @@ def canonicalize_with_vectors(
     quat : Tensor, shape (T..., 4)
     vectors : Tensor, shape (T..., J, 3)
         One group of J vectors per quaternion.
-    direction, up, scalar_first, on_invalid : see :func:`yaw_angle`
+    {conventions}
     out : (Tensor, Tensor), optional
         ``(quat_out (T..., 4), vectors_out (T..., J, 3))``, written in place.
+    on_invalid : {"raise", "nan"}
+        {on_invalid}
 
     Returns
     -------
@@ -448,7 +466,19 @@ def canonicalize_with_vectors(
     return deliver(g0, out[0]), deliver(v0, out[1])
 
 
-def motion_direction(quat: Any, **kwargs: Any) -> Any:
+@shared_doc("torch")
+def motion_direction(
+    quat: Any,
+    *,
+    method: str = "exact",
+    samples: int = 4096,
+    min_clearance: float = math.radians(30.0),
+    up: Optional[str] = None,
+    scalar_first: bool = False,
+    facing: Any = None,
+    lateral: Any = None,
+    invalid: str = "raise",
+) -> Any:
     """The motion direction of a clip of tensors: :func:`dirinv.motion_direction` of a CPU
     NumPy copy, with the same keywords and the same :class:`dirinv.MotionDirection` result.
 
@@ -456,9 +486,12 @@ def motion_direction(quat: Any, **kwargs: Any) -> Any:
     ----------
     quat : Tensor of shape (T, 4), a Motion, or a list of these
         Root orientations of one clip (a list: one result per clip).
-    **kwargs
-        ``method``, ``samples``, ``min_clearance``, ``up``, ``scalar_first``, ``facing``,
-        ``lateral``, as :func:`dirinv.motion_direction`.
+    method, samples, min_clearance, facing, lateral, invalid
+        As :func:`dirinv.motion_direction`.
+    up : {"y", "z"} or None
+        {up}
+    scalar_first : bool
+        {scalar_first}
 
     Returns
     -------
@@ -479,7 +512,17 @@ def motion_direction(quat: Any, **kwargs: Any) -> Any:
         return x
 
     clip = [plain(x) for x in quat] if isinstance(quat, list) else plain(quat)
-    return search.motion_direction(clip, **kwargs)
+    return search.motion_direction(
+        clip,
+        method=method,
+        samples=samples,
+        min_clearance=min_clearance,
+        up=up,
+        scalar_first=scalar_first,
+        facing=facing,
+        lateral=lateral,
+        invalid=invalid,
+    )
 
 
 _HALFS = (torch.float16, torch.bfloat16)
