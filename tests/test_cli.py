@@ -128,14 +128,14 @@ def test_collect_paths_skips_non_motion_files(tmp_path):
 
 
 def test_interrupted_save_leaves_no_file(tmp_path, monkeypatch):
-    from dirinv import _files
+    from dirinv import _npz
 
     def boom(*_a, **_k):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(np.lib.format, "write_array", boom)
     with pytest.raises(KeyboardInterrupt):
-        _files.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
+        _npz.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
     assert list(tmp_path.iterdir()) == []
 
 

@@ -18,7 +18,7 @@ MODULES = sorted(
     for m in pkgutil.walk_packages(dirinv.__path__, "dirinv.")
     if m.name not in ("dirinv.__main__", "dirinv._core")
 )
-NO_EXAMPLES = {"dirinv._batch", "dirinv._conventions", "dirinv._files", "dirinv.cli"}
+NO_EXAMPLES = {"dirinv._batch", "dirinv._conventions", "dirinv.cli"}
 
 
 def _import(name):

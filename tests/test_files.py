@@ -9,8 +9,9 @@ import sys
 import numpy as np
 import pytest
 
-from dirinv import _files
-from dirinv._files import atomic_savez, atomic_write_bytes
+from dirinv import _atomic
+from dirinv._atomic import atomic_write_bytes
+from dirinv._npz import atomic_savez
 
 
 def _o_tmpfile_works(folder) -> bool:
@@ -66,9 +67,9 @@ def test_the_portable_route_writes_through_a_named_temporary(tmp_path, files_rou
         seen.extend(sorted(p.name for p in tmp_path.iterdir()))
         f.write(b" and the rest")
 
-    _files._atomic_write(tmp_path / "x.bin", write)
+    _atomic.atomic_write(tmp_path / "x.bin", write)
     portable = files_route == "portable" or not _o_tmpfile_works(tmp_path)
-    assert _files.portable_files() == (files_route == "portable" or os.name == "nt")
+    assert _atomic.portable_files() == (files_route == "portable" or os.name == "nt")
     if portable:
         assert len(seen) == 1 and seen[0].startswith(".x.bin.") and seen[0].endswith(".dirinv-tmp")
     else:
@@ -79,10 +80,10 @@ def test_the_portable_route_writes_through_a_named_temporary(tmp_path, files_rou
 
 @pytest.mark.parametrize("value", ["", "0", "1", "yes"])
 def test_portable_files_reads_the_environment_at_each_call(monkeypatch, value):
-    monkeypatch.setenv(_files.PORTABLE_ENV, value)
-    assert _files.portable_files() == (value not in ("", "0") or os.name == "nt")
-    monkeypatch.delenv(_files.PORTABLE_ENV)
-    assert _files.portable_files() == (os.name == "nt")
+    monkeypatch.setenv(_atomic.PORTABLE_ENV, value)
+    assert _atomic.portable_files() == (value not in ("", "0") or os.name == "nt")
+    monkeypatch.delenv(_atomic.PORTABLE_ENV)
+    assert _atomic.portable_files() == (os.name == "nt")
 
 
 def test_fsync_path_on_the_portable_route_skips_folders_and_opens_files_read_write(
@@ -100,8 +101,8 @@ def test_fsync_path_on_the_portable_route_skips_folders_and_opens_files_read_wri
     monkeypatch.setattr(os, "open", record)
     f = tmp_path / "out.bin"
     f.write_bytes(b"data")
-    _files.fsync_path(f)
-    _files.fsync_path(tmp_path)
+    _atomic.fsync_path(f)
+    _atomic.fsync_path(tmp_path)
     portable = files_route == "portable" or os.name == "nt"
     if portable:
         assert opened == [("out.bin", os.O_RDWR)]

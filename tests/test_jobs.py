@@ -23,7 +23,7 @@ import numpy as np
 import pytest
 
 import dirinv
-from dirinv import _files, _jobs, _tasks, cli
+from dirinv import _atomic, _jobs, _npz, _tasks, cli
 
 SAMPLES = dirinv.samples()
 
@@ -100,21 +100,21 @@ def test_outputs_are_the_same_bytes_for_one_and_two_workers(tmp_path, files_rout
 def test_npz_entries_carry_a_fixed_date_and_the_chosen_compression(tmp_path, files_route):
     arrays = {"a": np.arange(1000.0), "b": np.array("text")}
     for compress, method in ((False, zipfile.ZIP_STORED), (True, zipfile.ZIP_DEFLATED)):
-        p = _files.atomic_savez(tmp_path / f"x{compress}", compress=compress, **arrays)
+        p = _npz.atomic_savez(tmp_path / f"x{compress}", compress=compress, **arrays)
         with zipfile.ZipFile(p) as z:
-            assert [i.date_time for i in z.infolist()] == [_files.ZIP_DATE] * 2
+            assert [i.date_time for i in z.infolist()] == [_npz.ZIP_DATE] * 2
             assert {i.compress_type for i in z.infolist()} == {method}
         with np.load(p) as z:
             assert np.array_equal(z["a"], arrays["a"]) and str(z["b"]) == "text"
     first = (tmp_path / "xFalse.npz").read_bytes()
     time.sleep(2.1)  # zip dates have a 2 s resolution: np.savez would differ now
-    _files.atomic_savez(tmp_path / "again.npz", compress=False, **arrays)
+    _npz.atomic_savez(tmp_path / "again.npz", compress=False, **arrays)
     assert (tmp_path / "again.npz").read_bytes() == first
 
 
 def test_replacing_a_file_is_atomic_and_leaves_no_temporary(tmp_path, files_route):
-    p = _files.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
-    _files.atomic_savez(p, a=np.ones(3))
+    p = _npz.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
+    _npz.atomic_savez(p, a=np.ones(3))
     with np.load(p) as z:
         assert z["a"].tolist() == [1.0, 1.0, 1.0]
     assert [q.name for q in tmp_path.iterdir()] == ["x.npz"]
@@ -122,17 +122,17 @@ def test_replacing_a_file_is_atomic_and_leaves_no_temporary(tmp_path, files_rout
 
 @pytest.mark.parametrize("compress", [True, False])
 def test_named_temporary_fallback_when_o_tmpfile_is_missing(tmp_path, monkeypatch, compress):
-    monkeypatch.setattr(_files, "_O_TMPFILE", 0)
-    _files.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
+    monkeypatch.setattr(_atomic, "_O_TMPFILE", 0)
+    _npz.atomic_savez(tmp_path / "x.npz", a=np.zeros(3))
 
     def boom(*_a, **_k):
         raise KeyboardInterrupt
 
     # (deflated members go through NumPy's writer, stored ones through ours)
     monkeypatch.setattr(np.lib.format, "write_array", boom)
-    monkeypatch.setattr(_files, "_npy_parts", boom)
+    monkeypatch.setattr(_npz, "_npy_parts", boom)
     with pytest.raises(KeyboardInterrupt):
-        _files.atomic_savez(tmp_path / "y.npz", compress=compress, a=np.zeros(3))
+        _npz.atomic_savez(tmp_path / "y.npz", compress=compress, a=np.zeros(3))
     assert [q.name for q in tmp_path.iterdir()] == ["x.npz"]
 
 
@@ -142,7 +142,7 @@ def test_clean_temporaries_removes_only_dirinv_leftovers(tmp_path):
     (tmp_path / "sub" / ".b.npz.x.dirinv-tmp").write_bytes(b"half")
     (tmp_path / ".keep.tmp").write_bytes(b"user's")
     (tmp_path / "c.npz").write_bytes(b"user's")
-    removed = _files.clean_temporaries(tmp_path)
+    removed = _atomic.clean_temporaries(tmp_path)
     assert len(removed) == 2
     assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == [".keep.tmp", "c.npz"]
 
@@ -248,7 +248,7 @@ def test_kill_9_leaves_only_complete_outputs_and_the_job_resumes(tmp_path, files
         dirinv.Features.load(p)  # complete and readable
     if files_route == "portable" or not sys.platform.startswith("linux"):
         # A write in flight has a name: its temporary, which the resumed job removes.
-        assert all(n.endswith(_files.TMP_SUFFIX) for n in hidden), hidden
+        assert all(n.endswith(_atomic.TMP_SUFFIX) for n in hidden), hidden
     else:
         assert hidden == []  # an unnamed O_TMPFILE file leaves nothing
     subprocess.run(cmd + [str(out), "--skip-existing"], env=env, check=True, capture_output=True)
@@ -258,20 +258,20 @@ def test_kill_9_leaves_only_complete_outputs_and_the_job_resumes(tmp_path, files
 
 def test_is_complete_tells_whole_outputs_from_cut_ones(tmp_path, files_route):
     npz = tmp_path / "a.npz"
-    _files.atomic_savez(npz, compress=False, a=np.arange(100.0), b=np.eye(3))
+    _npz.atomic_savez(npz, compress=False, a=np.arange(100.0), b=np.eye(3))
     npy = tmp_path / "a.npy"
-    _files.atomic_save_npy(npy, np.arange(12.0).reshape(3, 4))
-    assert _files.is_complete(npz) and _files.is_complete(npy)
+    _atomic.atomic_save_npy(npy, np.arange(12.0).reshape(3, 4))
+    assert _atomic.is_complete(npz) and _atomic.is_complete(npy)
     for p in (npz, npy):
         whole = p.read_bytes()
         for cut in (0, 1, len(whole) // 2, len(whole) - 1):
             p.write_bytes(whole[:cut])
-            assert not _files.is_complete(p), (p.name, cut)
+            assert not _atomic.is_complete(p), (p.name, cut)
         p.write_bytes(whole)
-        assert _files.is_complete(p)
-    assert not _files.is_complete(tmp_path / "missing.npz")
+        assert _atomic.is_complete(p)
+    assert not _atomic.is_complete(tmp_path / "missing.npz")
     (tmp_path / "notes.txt").write_text("x")
-    assert _files.is_complete(tmp_path / "notes.txt")
+    assert _atomic.is_complete(tmp_path / "notes.txt")
 
 
 def test_skip_existing_redoes_an_output_cut_short(tmp_path, files_route):
@@ -291,7 +291,7 @@ def test_several_workers_leave_the_syncing_to_this_process(tmp_path, monkeypatch
     """Workers write without fsync; this process fsyncs every output before reporting it,
     and the output folder at the end."""
     synced = []
-    real = _files.fsync_path
+    real = _atomic.fsync_path
 
     def record(path):
         synced.append(os.path.abspath(path))
@@ -335,7 +335,7 @@ def _zipfile_npz(path: Path, arrays: dict) -> None:
     with open(path, "wb") as f:
         with zipfile.ZipFile(f, "w", zipfile.ZIP_STORED, allowZip64=True) as zf:
             for name, v in arrays.items():
-                info = zipfile.ZipInfo(f"{name}.npy", date_time=_files.ZIP_DATE)
+                info = zipfile.ZipInfo(f"{name}.npy", date_time=_npz.ZIP_DATE)
                 info.external_attr = 0o600 << 16
                 with zf.open(info, "w", force_zip64=True) as entry:
                     np.lib.format.write_array(entry, np.asanyarray(v), allow_pickle=False)
@@ -359,7 +359,7 @@ def _zipfile_npz(path: Path, arrays: dict) -> None:
 def test_stored_npz_is_the_bytes_zipfile_and_numpy_write(tmp_path, value):
     ours = tmp_path / "ours.npz"
     with open(ours, "wb") as f:
-        _files.write_npz(f, {"v": value}, compress=False)
+        _npz.write_npz(f, {"v": value}, compress=False)
     with zipfile.ZipFile(ours) as z:
         member = z.read("v.npy")
     with open(tmp_path / "np.npy", "wb") as f:
@@ -371,7 +371,7 @@ def test_stored_npz_is_the_bytes_zipfile_and_numpy_write(tmp_path, value):
     for arrays in ({"v": value}, {"v": value, "w": np.arange(5), "ü": np.ones(2)}):
         _zipfile_npz(tmp_path / "zf.npz", arrays)
         with open(ours, "wb") as f:
-            _files.write_npz(f, arrays, compress=False)
+            _npz.write_npz(f, arrays, compress=False)
         assert ours.read_bytes() == (tmp_path / "zf.npz").read_bytes()
         with zipfile.ZipFile(ours) as z:
             assert z.testzip() is None
@@ -382,7 +382,7 @@ def test_stored_npz_with_more_members_than_a_zip_directory_counts(tmp_path):
     arrays = {f"m{i}": np.uint8(i % 256) for i in range(70_000)}
     ours, theirs = tmp_path / "ours.npz", tmp_path / "zf.npz"
     with open(ours, "wb") as f:
-        _files.write_npz(f, arrays, compress=False)
+        _npz.write_npz(f, arrays, compress=False)
     _zipfile_npz(theirs, arrays)
     assert ours.read_bytes() == theirs.read_bytes()
     assert int(np.load(ours)["m69999"]) == 69999 % 256

@@ -21,7 +21,16 @@ PACKAGE = Path(dirinv.__file__).parent
 
 # Layer of every module; a module missing here fails the test, so new ones get placed.
 LAYERS = {
-    0: ["_core", "_conventions", "_files", "_samples", "reference", "_docstrings", "_frontends"],
+    0: [
+        "_core",
+        "_conventions",
+        "_atomic",
+        "_npz",
+        "_samples",
+        "reference",
+        "_docstrings",
+        "_frontends",
+    ],
     1: ["_batch", "rotations"],
     2: ["_quat", "_kinematics"],
     3: ["motion"],

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from . import _core
 from ._conventions import Vector3, parse_direction, parse_up
-from ._files import atomic_savez, open_npz
+from ._npz import atomic_savez, open_npz
 from .rotations import quat_to_sixd, sign_continuous, sixd_to_quat
 
 __all__ = ["Features"]

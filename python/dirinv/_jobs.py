@@ -10,7 +10,7 @@ inputs writing one output). :func:`run_job` runs it over many files:
   core); ``workers=N`` in N processes (``spawn``: the Rust core's thread pool rules out
   ``fork``), each with one dirinv thread, so N workers use N cores and overlap each other's
   reading, computing and writing; ``scheduler=ADDRESS`` on a ``dask.distributed`` cluster.
-- Outputs are written atomically (:mod:`dirinv._files`: complete or absent, even after
+- Outputs are written atomically (:mod:`dirinv._atomic`: complete or absent, even after
   ``kill -9``) with fixed zip dates, each to its own file: the bytes do not depend on the
   number of workers, the scheduler or the order files finish in.
 - A file that fails (an exception while reading, computing or writing) becomes an
@@ -49,7 +49,8 @@ from typing import (
 import numpy as np
 
 from . import _core
-from ._files import _atomic_write, clean_temporaries, fsync_path, is_complete, write_npz
+from ._atomic import atomic_write, clean_temporaries, fsync_path, is_complete
+from ._npz import write_npz
 
 __all__ = ["FileResult", "Job", "Outcome", "Output", "Progress", "run_job"]
 
@@ -138,7 +139,7 @@ def write_output(out: Output, compress: bool = False, sync: bool = True) -> Path
         def write(f: IO[bytes]) -> None:
             write_npz(f, arrays, compress)
 
-    return _atomic_write(Path(out.path), write, sync)
+    return atomic_write(Path(out.path), write, sync)
 
 
 def _size(path: Item) -> int:
@@ -436,7 +437,7 @@ def run_job(
         ``workers``.
     skip_existing : bool
         Leave out files whose every target (``job.targets``) exists and is whole
-        (:func:`dirinv._files.is_complete`); such files give an Outcome with
+        (:func:`dirinv._atomic.is_complete`); such files give an Outcome with
         ``skipped=True``. Outputs are written atomically, so a job killed at any moment
         leaves only whole ones, and a name left without its data by a power cut is redone:
         this resumes an interrupted job.

@@ -20,7 +20,7 @@ import numpy as np
 from . import _core, _kinematics
 from ._batch import floats
 from ._conventions import CORE_FLOATS, Vector3, float_array, parse_direction, parse_flag, parse_up
-from ._files import atomic_savez, open_npz
+from ._npz import atomic_savez, open_npz
 
 PathLike = Union[str, "Path"]
 

@@ -74,8 +74,8 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .._files import NpzSizeError, open_npz
 from .._jobs import FileResult, Output
+from .._npz import NpzSizeError, open_npz
 from ..io.amass import _finite_rows, _frame_rate, _get, _numbers, _text
 from ..io.body_model import BodyModel, load_body_model
 from ..io.errors import MotionFileError

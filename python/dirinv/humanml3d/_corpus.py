@@ -14,7 +14,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from .._files import is_complete
+from .._atomic import is_complete
 from .._jobs import Job, Outcome, Output, Progress, run_job, write_output
 from ..motion import PathLike
 from ._build import (

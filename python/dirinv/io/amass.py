@@ -30,7 +30,7 @@ from typing import Any, Mapping, Optional, Union
 
 import numpy as np
 
-from .._files import NpzSizeError, open_npz
+from .._npz import NpzSizeError, open_npz
 from ..motion import Motion, PathLike
 from ..rotations import axis_angle_to_quat
 from .body_model import _BODY, FACING, LATERAL, BodyModel, load_body_model

@@ -31,7 +31,7 @@ from typing import Any, Optional, Tuple
 
 import numpy as np
 
-from .._files import open_npz
+from .._npz import open_npz
 from ..motion import Motion, PathLike
 from ..rotations import axis_angle_to_quat
 

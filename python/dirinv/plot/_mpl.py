@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
-from .._files import atomic_write_bytes
+from .._atomic import atomic_write_bytes
 
 if TYPE_CHECKING:  # for annotations only; imported for real inside the functions
     from matplotlib.figure import Figure
