@@ -16,7 +16,7 @@ on the same files and in the same process:
   (4-5% faster than in the worker process in every run so far: 4.71 against 4.90 s in the
   full harness, 5.57 against 5.78 s standalone);
 - ``job, 1 worker`` (in this process, its default dirinv threads, writes overlapped by a
-  writer thread) / ``job, 2 workers``: :func:`dirinv._jobs.run_job` end to end (read,
+  writer thread) / ``job, 2 workers``: :func:`dirinv._job.run_job` end to end (read,
   compute, write ``.npz``), stored entries (``--compress none``, the CLI default), and
   ``2 workers, zlib`` for the cost of deflating;
 - ``dask LocalCluster 2x1``: the same job on ``dask.distributed.LocalCluster(n_workers=2,
@@ -93,7 +93,7 @@ def make_corpus(folder: Path, copies: int, clips: Optional[List[Path]] = None) -
 def _compute_only(paths: List[Path], out: Path) -> Tuple[float, int]:
     """Seconds and frames of read + features of every file, one after another, nothing
     written (``features_file`` only computes; the job writes)."""
-    from dirinv import _tasks
+    from dirinv._job import tasks as _tasks
 
     t0 = time.perf_counter()
     frames = sum(_tasks.features_file(p, out_dir=out).frames for p in paths)
@@ -130,7 +130,8 @@ def stages(paths: List[Path], out: Path, rounds: int) -> List[Dict[str, Any]]:
     import numpy as np
 
     import dirinv
-    from dirinv import _jobs, _tasks
+    from dirinv import _job
+    from dirinv._job import tasks as _tasks
 
     motions = [_tasks.read_clip(p, None) for p in paths]
     feats = [_tasks.features_file(p, out_dir=out) for p in paths]
@@ -144,7 +145,7 @@ def stages(paths: List[Path], out: Path, rounds: int) -> List[Dict[str, Any]]:
     def write(sync: bool) -> None:
         for r in feats:
             for o in r.outputs:
-                _jobs.write_output(o, compress=False, sync=sync)
+                _job.write_output(o, compress=False, sync=sync)
 
     cases = {
         "raw read": lambda: [p.read_bytes() for p in paths],
@@ -210,7 +211,8 @@ def stages(paths: List[Path], out: Path, rounds: int) -> List[Dict[str, Any]]:
 def run(quick: bool) -> List[Dict[str, Any]]:
     """One row per configuration (see the module docstring), then a target row."""
     import dirinv
-    from dirinv import _jobs, _tasks
+    from dirinv import _job
+    from dirinv._job import tasks as _tasks
 
     corpus = _corpus(quick)
     # The real corpus once where it is (../shared/data/corpus), else copies of the clips.
@@ -248,7 +250,7 @@ def run(quick: bool) -> List[Dict[str, Any]]:
             # In a worker process of the job's own kind: spawned, one dirinv thread.
             ctx = multiprocessing.get_context("spawn")
             with cf.ProcessPoolExecutor(
-                1, mp_context=ctx, initializer=_jobs._init_worker, initargs=(1,)
+                1, mp_context=ctx, initializer=_job.step.use_threads, initargs=(1,)
             ) as pool:
                 seconds, frames = pool.submit(_compute_only, paths, tmp / "unused").result()
             row("compute-only, 1 core", seconds, frames)
@@ -260,13 +262,13 @@ def run(quick: bool) -> List[Dict[str, Any]]:
 
         def job(config: str, out: Path, **kw: Any) -> None:
             compress = kw.pop("compress", False)
-            j = _jobs.Job(
+            j = _job.Job(
                 functools.partial(_tasks.features_file, out_dir=out),
                 functools.partial(_tasks.features_targets, out_dir=out),
                 compress=compress,
             )
             t0 = time.perf_counter()
-            res = _jobs.run_job(j, paths, **kw)
+            res = _job.run_job(j, paths, **kw)
             dt = time.perf_counter() - t0
             bad = [r.error for r in res if r.error]
             if bad:

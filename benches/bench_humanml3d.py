@@ -160,7 +160,7 @@ def build_rows(quick: bool, repo: Optional[Path]) -> List[Dict[str, Any]]:
     sys.path.insert(0, str(HERE.parent / "tests"))
     from amass_synthetic import write_humanml3d_corpus
 
-    from dirinv._jobs import write_output
+    from dirinv._job import write_output
     from dirinv.humanml3d import _build
 
     n = 24 if quick else 200

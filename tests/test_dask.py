@@ -17,7 +17,8 @@ import numpy as np
 import pytest
 
 import dirinv
-from dirinv import _jobs, _tasks, cli
+from dirinv import _job, cli
+from dirinv._job import tasks as _tasks
 
 SAMPLES = dirinv.samples()
 PER_FRAME = ["yaw_angle", "yaw_quat", "canonicalize", "clearance"]
@@ -31,8 +32,8 @@ def _corpus(folder: Path, copies: int) -> list:
     return cli.collect_paths([folder])
 
 
-def _features_job(out: Path) -> _jobs.Job:
-    return _jobs.Job(
+def _features_job(out: Path) -> _job.Job:
+    return _job.Job(
         functools.partial(_tasks.features_file, out_dir=out),
         functools.partial(_tasks.features_targets, out_dir=out),
         clean=[out],
@@ -71,7 +72,7 @@ def test_cluster_job_is_the_local_job_byte_for_byte(tmp_path, cluster, capsys):
     paths = _corpus(tmp_path / "in", copies=1)
     (tmp_path / "in" / "bad.txt").write_text("{ not json")
     paths = cli.collect_paths([tmp_path / "in"])
-    local = _jobs.run_job(_features_job(tmp_path / "local"), paths, workers=1)
+    local = _job.run_job(_features_job(tmp_path / "local"), paths, workers=1)
     argv = ["features", str(tmp_path / "in"), "--out", str(tmp_path / "dask")]
     assert cli.main(argv + ["--scheduler", c.scheduler_address]) == 1  # the bad file
     io = capsys.readouterr()
@@ -95,13 +96,13 @@ def test_a_killed_worker_is_retried_and_nothing_is_lost_or_twice(tmp_path, clust
             os.kill(pids[0], signal.SIGKILL)
             killed.append(outcome.path)
 
-    res = _jobs.run_job(
+    res = _job.run_job(
         _features_job(tmp_path / "dask"), paths, scheduler=c.scheduler_address, on_outcome=kill_one
     )
     assert killed
     assert [r.path for r in res] == [str(p) for p in paths]
     assert all(r.error is None for r in res), [r.error for r in res if r.error]
-    _jobs.run_job(_features_job(tmp_path / "local"), paths, workers=1)
+    _job.run_job(_features_job(tmp_path / "local"), paths, workers=1)
     assert _tree(tmp_path / "dask") == _tree(tmp_path / "local")
     c.wait_for_workers(2, timeout=60)  # the nanny restarted it
 
@@ -246,8 +247,8 @@ def test_dask_stays_optional():
         "sys.modules['dask'] = None; sys.modules['dask.array'] = None\n"
         "try:\n    import dirinv.dask\nexcept ImportError as e:\n    print(e)\n"
         "sys.modules['distributed'] = None\n"
-        "from dirinv import _jobs, _tasks\n"
-        "try:\n    _jobs.run_job(_jobs.Job(_tasks.analyze_file), [dirinv.samples()[0]], "
+        "from dirinv import _job\nfrom dirinv._job import tasks as _tasks\n"
+        "try:\n    _job.run_job(_job.Job(_tasks.analyze_file), [dirinv.samples()[0]], "
         "scheduler='tcp://127.0.0.1:1')\nexcept ImportError as e:\n    print(e)\n"
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
@@ -260,21 +261,21 @@ def test_a_dask_task_syncs_its_outputs_and_folder_before_returning(tmp_path, mon
     """Outside a worker, ``run_one_on_dask`` is run_one plus the fsyncs; a file that cannot
     be synced makes the Outcome an error naming it; with sync off nothing is synced."""
     synced = []
-    monkeypatch.setattr(_jobs, "fsync_path", lambda p: synced.append(os.path.abspath(p)))
+    monkeypatch.setattr(_job.step, "fsync_path", lambda p: synced.append(os.path.abspath(p)))
     out = tmp_path / "out"
-    o = _jobs.run_one_on_dask(_features_job(out), 0, SAMPLES[0])
+    o = _job.cluster.run_one_on_dask(_features_job(out), 0, SAMPLES[0])
     assert o.error is None and len(o.outputs) == 1
     assert synced == [os.path.abspath(o.outputs[0]), str(out)]
     synced.clear()
     unsynced = replace(_features_job(out), sync=False)
-    assert _jobs.run_one_on_dask(unsynced, 0, SAMPLES[0]).error is None
+    assert _job.cluster.run_one_on_dask(unsynced, 0, SAMPLES[0]).error is None
     assert synced == []
 
     def broken(path):
         raise OSError(5, "Input/output error")
 
-    monkeypatch.setattr(_jobs, "fsync_path", broken)
-    o = _jobs.run_one_on_dask(_features_job(out), 0, SAMPLES[1])
+    monkeypatch.setattr(_job.step, "fsync_path", broken)
+    o = _job.cluster.run_one_on_dask(_features_job(out), 0, SAMPLES[1])
     assert o.error == f"{o.outputs[0]}: input/output error"
 
 
@@ -305,10 +306,10 @@ def test_a_dask_worker_computes_its_next_file_while_a_task_syncs(tmp_path, monke
             time.sleep(0.005)
         overlapped.append(len(_STARTS) > started)
 
-    monkeypatch.setattr(_jobs, "fsync_path", waiting_fsync)
+    monkeypatch.setattr(_job.step, "fsync_path", waiting_fsync)
     _STARTS.clear()
     out = tmp_path / "out"
-    job = _jobs.Job(
+    job = _job.Job(
         functools.partial(_counting_features, out_dir=out),
         functools.partial(_tasks.features_targets, out_dir=out),
     )
@@ -319,12 +320,12 @@ def test_a_dask_worker_computes_its_next_file_while_a_task_syncs(tmp_path, monke
         dashboard_address=None,
         silence_logs=40,
     ) as c:
-        res = _jobs.run_job(job, paths, scheduler=c.scheduler_address)
+        res = _job.run_job(job, paths, scheduler=c.scheduler_address)
     assert all(r.error is None for r in res), [r.error for r in res if r.error]
     assert overlapped and all(overlapped), overlapped
     assert _tree(out) == _tree(_run_local(tmp_path / "local", paths))
 
 
 def _run_local(out: Path, paths: list) -> Path:
-    _jobs.run_job(_features_job(out), paths, workers=1)
+    _job.run_job(_features_job(out), paths, workers=1)
     return out

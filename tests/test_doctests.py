@@ -18,7 +18,14 @@ MODULES = sorted(
     for m in pkgutil.walk_packages(dirinv.__path__, "dirinv.")
     if m.name not in ("dirinv.__main__", "dirinv._core")
 )
-NO_EXAMPLES = {"dirinv._batch", "dirinv._conventions", "dirinv.cli"}
+NO_EXAMPLES = {
+    "dirinv._batch",
+    "dirinv._conventions",
+    "dirinv._job.cluster",
+    "dirinv._job.local",
+    "dirinv._job.step",
+    "dirinv.cli",
+}
 
 
 def _import(name):

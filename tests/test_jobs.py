@@ -1,4 +1,4 @@
-"""The corpus job (dirinv._jobs, dirinv._tasks, the CLI's --workers/--dtype/--compress/
+"""The corpus job (dirinv._job and its tasks, the CLI's --workers/--dtype/--compress/
 --skip-existing): same bytes for any number of workers, failures isolated per file, atomic
 outputs that survive kill -9, and a resumable job.
 
@@ -23,7 +23,8 @@ import numpy as np
 import pytest
 
 import dirinv
-from dirinv import _atomic, _jobs, _npz, _tasks, cli
+from dirinv import _atomic, _job, _npz, cli
+from dirinv._job import tasks as _tasks
 
 SAMPLES = dirinv.samples()
 
@@ -37,9 +38,9 @@ def _corpus(folder: Path, copies: int = 2) -> Path:
     return folder
 
 
-def _features_job(out: Path, **kw) -> _jobs.Job:
+def _features_job(out: Path, **kw) -> _job.Job:
     opts = dict(out_dir=out, **kw)
-    return _jobs.Job(
+    return _job.Job(
         functools.partial(_tasks.features_file, **opts),
         functools.partial(_tasks.features_targets, **opts),
         clean=[out],
@@ -50,14 +51,14 @@ def _tree(folder: Path) -> dict:
     return {p.name: p.read_bytes() for p in sorted(folder.iterdir())}
 
 
-def crash_on_walk(path: Path) -> _jobs.FileResult:
+def crash_on_walk(path: Path) -> _job.FileResult:
     """A per-file function whose worker dies on one file (spawned workers import this module)."""
     if "walk" in Path(path).name:
         os._exit(7)
-    return _jobs.FileResult(frames=1)
+    return _job.FileResult(frames=1)
 
 
-def crash_on_walk_while_crawl_runs(path: Path) -> _jobs.FileResult:
+def crash_on_walk_while_crawl_runs(path: Path) -> _job.FileResult:
     """Like :func:`crash_on_walk`, with the crawl file in flight on the other worker when
     the walk's worker dies (both start together; the crawl takes longer)."""
     name = Path(path).name
@@ -66,14 +67,14 @@ def crash_on_walk_while_crawl_runs(path: Path) -> _jobs.FileResult:
         os._exit(7)
     if "crawl" in name:
         time.sleep(2.0)
-    return _jobs.FileResult(frames=1)
+    return _job.FileResult(frames=1)
 
 
 def test_a_neighbour_in_flight_when_a_worker_dies_is_not_blamed(tmp_path):
     """Both files are in flight at both breaks; run alone, only the walk kills its worker."""
     names = ["humanoid3d_crawl.txt", "humanoid3d_walk.txt"]
     paths = [tmp_path / n for n in names]
-    res = _jobs.run_job(_jobs.Job(crash_on_walk_while_crawl_runs), paths, workers=2)
+    res = _job.run_job(_job.Job(crash_on_walk_while_crawl_runs), paths, workers=2)
     assert [Path(r.path).name for r in res if r.error] == ["humanoid3d_walk.txt"]
     assert [r.frames for r in res if not r.error] == [1]
 
@@ -84,7 +85,7 @@ def test_outputs_are_the_same_bytes_for_one_and_two_workers(tmp_path, files_rout
     runs = {}
     for n in (1, 2):
         out = tmp_path / f"out{n}"
-        res = _jobs.run_job(_features_job(out), paths, workers=n)
+        res = _job.run_job(_features_job(out), paths, workers=n)
         assert [r.path for r in res] == [str(p) for p in paths]  # input order
         assert all(r.error is None and r.frames > 0 for r in res)
         runs[n] = _tree(out)
@@ -152,7 +153,7 @@ def test_a_bad_file_fails_alone(tmp_path, workers, files_route):
     src = _corpus(tmp_path / "in", copies=1)
     (src / "bad.txt").write_text('{"Loop": "wrap", "Frames": [[0.1, 1, 2]]}')
     paths = cli.collect_paths([src])
-    res = _jobs.run_job(_features_job(tmp_path / "out"), paths, workers=workers)
+    res = _job.run_job(_features_job(tmp_path / "out"), paths, workers=workers)
     bad = [r for r in res if r.error]
     assert [Path(r.path).name for r in bad] == ["bad.txt"]
     assert bad[0].error.startswith(str(src / "bad.txt"))
@@ -161,7 +162,7 @@ def test_a_bad_file_fails_alone(tmp_path, workers, files_route):
 
 def test_a_dying_worker_fails_its_file_only(tmp_path):
     paths = [tmp_path / p.name for p in SAMPLES]
-    res = _jobs.run_job(_jobs.Job(crash_on_walk), paths, workers=2)
+    res = _job.run_job(_job.Job(crash_on_walk), paths, workers=2)
     assert [Path(r.path).name for r in res if r.error] == ["humanoid3d_walk.txt"]
     assert "worker process died" in next(r.error for r in res if r.error)
     assert sum(r.frames for r in res) == len(SAMPLES) - 1
@@ -172,7 +173,7 @@ def test_two_inputs_with_one_output_name_are_refused(tmp_path, files_route):
     a.mkdir(), b.mkdir()
     for d in (a, b):
         (d / "walk.txt").write_bytes(SAMPLES[-1].read_bytes())
-    res = _jobs.run_job(_features_job(tmp_path / "out"), [a / "walk.txt", b / "walk.txt"])
+    res = _job.run_job(_features_job(tmp_path / "out"), [a / "walk.txt", b / "walk.txt"])
     assert res[0].error is None and "same output file as" in res[1].error
 
 
@@ -214,7 +215,7 @@ def test_analyze_with_two_workers_matches_one(capsys):
 
 
 def test_progress_shows_files_frames_per_second_and_eta():
-    prog = _jobs.Progress(4, "features", enabled=False, total_bytes=400)
+    prog = _job.Progress(4, "features", enabled=False, total_bytes=400)
     assert "ETA --" in prog.line()
     prog.step("a", frames=1000, nbytes=100)
     line = prog.line()
@@ -278,11 +279,11 @@ def test_skip_existing_redoes_an_output_cut_short(tmp_path, files_route):
     src = _corpus(tmp_path / "in", copies=1)
     out = tmp_path / "out"
     paths = cli.collect_paths([src])
-    first = _jobs.run_job(_features_job(out), paths, workers=1)
+    first = _job.run_job(_features_job(out), paths, workers=1)
     whole = _tree(out)
     cut = Path(first[0].outputs[0])
     cut.write_bytes(b"")  # what a power cut can leave of an output not yet synced
-    again = _jobs.run_job(_features_job(out), paths, workers=1, skip_existing=True)
+    again = _job.run_job(_features_job(out), paths, workers=1, skip_existing=True)
     assert [r.skipped for r in again] == [False] + [True] * (len(paths) - 1)
     assert _tree(out) == whole
 
@@ -297,7 +298,7 @@ def test_several_workers_leave_the_syncing_to_this_process(tmp_path, monkeypatch
         synced.append(os.path.abspath(path))
         real(path)
 
-    monkeypatch.setattr(_jobs, "fsync_path", record)
+    monkeypatch.setattr(_job.step, "fsync_path", record)
     src = _corpus(tmp_path / "in")
     out = tmp_path / "out"
     paths = cli.collect_paths([src])
@@ -306,14 +307,14 @@ def test_several_workers_leave_the_syncing_to_this_process(tmp_path, monkeypatch
     def on_outcome(o):  # every output is synced before its Outcome arrives
         seen.append(all(os.path.abspath(p) in synced for p in o.outputs))
 
-    res = _jobs.run_job(_features_job(out), paths, workers=2, on_outcome=on_outcome)
+    res = _job.run_job(_features_job(out), paths, workers=2, on_outcome=on_outcome)
     outputs = [os.path.abspath(p) for r in res for p in r.outputs]
     assert len(outputs) == len(paths) and all(seen)
     assert sorted(synced) == sorted(outputs + [str(out)])
     # With sync off, nothing is synced.
     synced.clear()
     job = dataclasses.replace(_features_job(tmp_path / "out2"), sync=False)
-    _jobs.run_job(job, paths, workers=2)
+    _job.run_job(job, paths, workers=2)
     assert synced == []
 
 
@@ -322,9 +323,9 @@ def test_a_file_that_cannot_be_synced_is_reported_failed(tmp_path, monkeypatch, 
         if str(path).endswith(".npz") and SAMPLES[0].stem in str(path):
             raise OSError(5, "Input/output error")
 
-    monkeypatch.setattr(_jobs, "fsync_path", broken)
+    monkeypatch.setattr(_job.step, "fsync_path", broken)
     src = _corpus(tmp_path / "in", copies=1)
-    res = _jobs.run_job(_features_job(tmp_path / "out"), cli.collect_paths([src]), workers=2)
+    res = _job.run_job(_features_job(tmp_path / "out"), cli.collect_paths([src]), workers=2)
     bad = [r for r in res if r.error]
     assert len(bad) == 1 and SAMPLES[0].stem in bad[0].error
     assert bad[0].error.endswith("input/output error")

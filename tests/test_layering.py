@@ -49,9 +49,10 @@ LAYERS = {
         "humanml3d.*",
         "torch",
         "torch.*",
-        "_jobs",
+        "_job",
+        "_job.*",
     ],
-    8: ["_tasks", "dask"],
+    8: ["dask"],
     9: ["cli", "__main__"],
     10: ["__init__"],
 }

@@ -35,9 +35,8 @@ from typing import Any, Callable, Dict, Iterable, List, Optional, Sequence
 
 from ._core import __version__
 from ._direction import SEARCHES, parse_direction_spec
-from ._jobs import Job, Outcome, Progress, run_job
-from ._samples import samples
-from ._tasks import (
+from ._job import Job, Outcome, Progress, run_job
+from ._job.tasks import (
     HML3D_READERS,
     analyze_file,
     features_file,
@@ -45,9 +44,10 @@ from ._tasks import (
     hml3d_file,
     hml3d_targets,
 )
-from ._tasks import analyze_motion as analyze_motion  # the per-clip report, public here too
-from ._tasks import is_character_file as _is_character_file
-from ._tasks import is_motion_npz as _is_motion_npz
+from ._job.tasks import analyze_motion as analyze_motion  # the per-clip report, public here too
+from ._job.tasks import is_character_file as _is_character_file
+from ._job.tasks import is_motion_npz as _is_motion_npz
+from ._samples import samples
 from .humanml3d import build as hml3d_build
 
 MOTION_SUFFIXES = (".bvh", ".txt", ".json", ".npz")

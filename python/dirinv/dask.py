@@ -22,7 +22,7 @@ searches (``"auto"``, ``"exact"``, ``"grid"``) look at the whole clip and "facin
 need a Motion: resolve them first (``dirinv.motion_direction(motion).direction``).
 
 Running the corpus job itself on a cluster is ``dirinv features ... --scheduler ADDRESS``
-(or :func:`dirinv._jobs.run_job` with ``scheduler=``).
+(or :func:`dirinv._job.run_job` with ``scheduler=``).
 
 Examples
 --------

@@ -5,7 +5,7 @@ turns every AMASS clip into joints (``pose_data``) and crops them by ``index.csv
 ``joints/`` with ``M``-prefixed mirrors, ``motion_representation`` turns every joints file into
 ``new_joint_vecs/`` and ``new_joints/``, ``cal_mean_variance`` writes ``Mean.npy`` and
 ``Std.npy``. :func:`build` does the three per row of the index, on the corpus job
-(:mod:`dirinv._jobs`): each row is read, cropped, mirrored and featurised in one task that
+(:mod:`dirinv._job`): each row is read, cropped, mirrored and featurised in one task that
 writes its six files atomically, and the statistics are merged from per-file moments in name
 order, so the bytes do not depend on the number of workers.
 
@@ -74,7 +74,7 @@ from typing import Any, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .._jobs import FileResult, Output
+from .._job import FileResult, Output
 from .._npz import NpzSizeError, open_npz
 from ..io.amass import _finite_rows, _frame_rate, _get, _numbers, _text
 from ..io.body_model import BodyModel, load_body_model

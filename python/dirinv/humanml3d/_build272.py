@@ -51,7 +51,7 @@ from typing import Any, List, Tuple
 
 import numpy as np
 
-from .._jobs import FileResult, Output
+from .._job import FileResult, Output
 from ..io.amass import _finite_rows
 from ..motion import PathLike
 from ..rotations import axis_angle_to_quat, matrix_to_quat, quat_to_axis_angle, quat_to_matrix

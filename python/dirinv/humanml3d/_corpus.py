@@ -1,5 +1,5 @@
 """The build job: :func:`build` runs one task per row of the index on the corpus job
-(:mod:`dirinv._jobs`) for either representation, HumanML3D's 263 (the rules:
+(:mod:`dirinv._job`) for either representation, HumanML3D's 263 (the rules:
 :mod:`dirinv.humanml3d._build`) or MotionStreamer's 272 (:mod:`dirinv.humanml3d._build272`),
 then merges Mean/Std from per-file moments in name order, so the bytes do not depend on the
 number of workers."""
@@ -15,7 +15,7 @@ from typing import Any, Callable, Dict, List, Optional, Sequence, Tuple, Union
 import numpy as np
 
 from .._atomic import is_complete
-from .._jobs import Job, Outcome, Output, Progress, run_job, write_output
+from .._job import Job, Outcome, Output, Progress, run_job, write_output
 from ..motion import PathLike
 from ._build import (
     FOLDERS,
@@ -150,7 +150,7 @@ def build(
     progress : bool or Progress, optional
         A progress line on stderr (default: when stderr is a terminal).
     on_outcome : callable, optional
-        Called with each row's :class:`~dirinv._jobs.Outcome` as it finishes.
+        Called with each row's :class:`~dirinv._job.Outcome` as it finishes.
 
     Returns
     -------

@@ -1,9 +1,9 @@
 """What ``dirinv analyze`` and ``dirinv features`` compute per file: plain functions of a path.
 
 Each ``*_file(path, **options)`` reads one motion file and returns a
-:class:`dirinv._jobs.FileResult` (the outputs to write, the frames, a JSON-ready row); each
+:class:`dirinv._job.FileResult` (the outputs to write, the frames, a JSON-ready row); each
 ``*_targets(path, **options)`` names the files it would write. Bind the options with
-``functools.partial`` and hand both to :class:`dirinv._jobs.Job`: the same function then runs
+``functools.partial`` and hand both to :class:`dirinv._job.Job`: the same function then runs
 in this process, in worker processes or on a Dask cluster.
 """
 
@@ -16,15 +16,15 @@ from typing import Any, Dict, List, Optional
 
 import numpy as np
 
-from ._features import features
-from ._jobs import FileResult, Output
-from ._yaw import clearance
-from .humanml3d import features as hml3d_features
-from .humanml3d import recover_joints
-from .io import read_amass, read_motion
-from .io.amass import humanml3d_joints, is_amass_npz
-from .motion import Motion
-from .search import motion_direction
+from .._features import features
+from .._yaw import clearance
+from ..humanml3d import features as hml3d_features
+from ..humanml3d import recover_joints
+from ..io import read_amass, read_motion
+from ..io.amass import humanml3d_joints, is_amass_npz
+from ..motion import Motion
+from ..search import motion_direction
+from .model import FileResult, Output
 
 __all__ = [
     "analyze_file",
@@ -68,7 +68,7 @@ def read_clip(path: Path, up: Optional[str] = None) -> Motion:
     Examples
     --------
     >>> import dirinv
-    >>> from dirinv._tasks import read_clip
+    >>> from dirinv._job.tasks import read_clip
     >>> read_clip(dirinv.sample_path("walk")).up
     'y'
     """
@@ -85,7 +85,7 @@ def analyze_motion(motion: Any, min_clearance_deg: float = 30.0) -> Dict[str, An
     Examples
     --------
     >>> import dirinv
-    >>> from dirinv._tasks import analyze_motion
+    >>> from dirinv._job.tasks import analyze_motion
     >>> row = analyze_motion(dirinv.read_motion(dirinv.sample_path("walk")))
     >>> row["clip"], row["exact"]["clearance_deg"] >= row["auto"]["clearance_deg"] - 1e-9
     ('humanoid3d_walk.txt', True)
@@ -122,7 +122,7 @@ def analyze_motion(motion: Any, min_clearance_deg: float = 30.0) -> Dict[str, An
 
 def _plots(motion: Any, path: Path, out_dir: Path, row: Dict[str, Any]) -> Dict[str, str]:
     """The three PNGs of one clip (sphere, clearance, features), as ``{kind: path}``."""
-    from .plot import plot_report  # on demand: matplotlib is optional
+    from ..plot import plot_report  # on demand: matplotlib is optional
 
     auto = np.array(row["auto"]["direction"])
     exact = np.array(row["exact"]["direction"])
@@ -148,7 +148,7 @@ def analyze_file(
     Examples
     --------
     >>> import dirinv
-    >>> from dirinv._tasks import analyze_file
+    >>> from dirinv._job.tasks import analyze_file
     >>> res = analyze_file(dirinv.sample_path("walk"))
     >>> res.frames == res.row["frames"], res.outputs
     (True, ())
@@ -166,7 +166,7 @@ def features_targets(path: Path, *, out_dir: Path, **_options: Any) -> List[Path
     Examples
     --------
     >>> from pathlib import Path
-    >>> from dirinv._tasks import features_targets
+    >>> from dirinv._job.tasks import features_targets
     >>> features_targets(Path("clips/walk.bvh"), out_dir=Path("out")) == [Path("out/walk.npz")]
     True
     """
@@ -191,7 +191,7 @@ def features_file(
     --------
     >>> import dirinv
     >>> from pathlib import Path
-    >>> from dirinv._tasks import features_file
+    >>> from dirinv._job.tasks import features_file
     >>> res = features_file(dirinv.sample_path("walk"), out_dir=Path("out"), dtype="float32")
     >>> res.outputs[0].path.name, res.outputs[0].data["joint_pos"].dtype
     ('humanoid3d_walk.npz', dtype('float32'))
@@ -241,7 +241,7 @@ def hml3d_targets(path: Path, *, out_dir: Path, **_options: Any) -> List[Path]:
     Examples
     --------
     >>> from pathlib import Path
-    >>> from dirinv._tasks import hml3d_targets
+    >>> from dirinv._job.tasks import hml3d_targets
     >>> [str(p) for p in hml3d_targets(Path("joints/012314.npy"), out_dir=Path("out"))]
     ['out/new_joint_vecs/012314.npy', 'out/new_joints/012314.npy']
     """
@@ -260,7 +260,7 @@ def hml3d_file(
     --------
     >>> import numpy as np, tempfile
     >>> from pathlib import Path
-    >>> from dirinv._tasks import hml3d_file
+    >>> from dirinv._job.tasks import hml3d_file
     >>> rng = np.random.default_rng(0)
     >>> j = np.cumsum(rng.normal(scale=0.01, size=(30, 22, 3)), axis=0)
     >>> j += np.arange(22)[:, None] * 0.05
