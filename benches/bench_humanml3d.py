@@ -43,7 +43,7 @@ from timing import best_time
 
 import dirinv
 from dirinv import humanml3d
-from dirinv.humanml3d import _api, _skeleton
+from dirinv.humanml3d import _reference, _skeleton
 
 HERE = Path(__file__).resolve().parent
 DATA = Path(os.environ.get("DIRINV_SHARED") or HERE.parent / ".." / "shared") / "data" / "humanml3d"
@@ -126,7 +126,7 @@ def feature_rows(quick: bool, repo: Optional[Path]) -> List[Dict[str, Any]]:
         for mode in humanml3d.MODES:
             sec = _time(partial(humanml3d.features, joints, mode=mode), repeats, min_time)
             row[f"{mode}_fps"] = t / sec
-        numpy_only = partial(_api._features64, joints, "legacy", 0.002, rust=False)
+        numpy_only = partial(_reference.features64, joints, "legacy", 0.002)
         sec = _time(numpy_only, repeats, min_time)
         row["legacy_numpy_fps"] = t / sec
         if theirs is not None:

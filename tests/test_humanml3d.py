@@ -8,7 +8,7 @@ import pytest
 from helpers import DATA
 
 from dirinv import cli, humanml3d
-from dirinv.humanml3d import _api, _legacy, _skeleton
+from dirinv.humanml3d import _api, _layout, _reference, _skeleton
 
 HML = DATA / "humanml3d"
 needs_hml = pytest.mark.skipif(
@@ -169,14 +169,14 @@ def test_features_are_invariant_to_placement_and_scale():
 def test_legacy_matches_a_direct_loop_over_frames():
     """The vectorised 6D rotations against HumanML3D's chain walk, written out per joint."""
     joints = walk(30)
-    pos = _legacy.prepare(joints)
-    glob = _legacy.rotate_y(np.float64(_legacy.initial_angle(pos)), pos)
-    phi = _legacy.legacy_yaw(glob)
+    pos = _reference.prepare(joints)
+    glob = _layout.rotate_y(np.float64(_reference.initial_angle(pos)), pos)
+    phi = _reference.legacy_yaw(glob)
     vecs = humanml3d.features(joints)
-    w = _legacy.bone_rotations(glob)
+    w = _reference.bone_rotations(glob)
     for t in (0, 7, 28):
         for chain in _skeleton.CHAINS:
-            parent = _legacy.yaw_matrices(phi[t])
+            parent = _layout.yaw_matrices(phi[t])
             for j in chain[1:]:
                 local = parent.T @ w[t, j - 1]
                 got = vecs[t, 67 + 6 * (j - 1) : 73 + 6 * (j - 1)]
@@ -238,8 +238,8 @@ def test_degenerate_bones_do_not_give_nan():
 @pytest.mark.parametrize("make", [walk, cartwheel])
 def test_rust_core_matches_the_numpy_reference(mode, make):
     joints = make()
-    rust = _api._features64(joints, mode, 0.002, rust=True)
-    numpy = _api._features64(joints, mode, 0.002, rust=False)
+    rust = _api._features64(joints, mode, 0.002)
+    numpy = _reference.features64(joints, mode, 0.002)
     np.testing.assert_allclose(rust, numpy, atol=1e-10)
 
 

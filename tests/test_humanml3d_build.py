@@ -15,7 +15,7 @@ from amass_synthetic import write_amass, write_body_model, write_humanml3d_corpu
 from helpers import DATA, REPO
 
 from dirinv import cli, humanml3d
-from dirinv.humanml3d import _build, _dim, _legacy
+from dirinv.humanml3d import _build, _dim, _reference
 from dirinv.io.body_model import load_body_model
 
 HEADER = "source_path,start_frame,end_frame,new_name\n"
@@ -510,7 +510,7 @@ def test_dim_on_rotational_clips_is_finite_and_decodes_to_the_processed_joints(
         vecs = np.load(tmp_path / "H/new_joint_vecs" / name)
         assert np.isfinite(vecs).all()
         j = _joints(tmp_path, name)[:, :22].astype(np.float64)
-        glob, _, _ = _dim.dim_place(_legacy.prepare(j))
+        glob, _, _ = _dim.dim_place(_reference.prepare(j))
         back = np.load(tmp_path / "H/new_joints" / name)
         np.testing.assert_allclose(back, glob[:-1], atol=2e-5)
     assert np.isfinite(res.mean).all() and np.isfinite(res.std).all()

@@ -144,6 +144,16 @@ def test_reference_imports_nothing_of_dirinv():
         assert target is None and root != "dirinv", "dirinv.reference must stand alone"
 
 
+def test_no_module_imports_the_humanml3d_reference():
+    """``humanml3d._reference`` is what the Rust path is tested against: the library itself
+    must not need it (its shared constants live in ``humanml3d._layout``)."""
+    for name, path in _modules():
+        if name == "humanml3d._reference":
+            continue
+        for target, _, _ in _imports(name, path):
+            assert target is None or _known(target) != "humanml3d._reference", name
+
+
 def test_import_dirinv_loads_no_plotting_code():
     code = (
         "import sys, dirinv; "

@@ -65,7 +65,7 @@ from __future__ import annotations
 from ._api import MODES, features, recover_joints
 from ._build import read_index, swap_left_right, target_lengths_of
 from ._corpus import BuildResult, build
-from ._legacy import LAYOUT, WIDTH
+from ._layout import LAYOUT, WIDTH
 from ._rep272 import LAYOUT272, WIDTH272, Smpl272, features272, recover272, recover272_smpl
 from ._skeleton import JOINT_NAMES, PARENTS, TARGET_LENGTHS
 from ._stats import denormalize, normalize

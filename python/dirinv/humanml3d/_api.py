@@ -9,8 +9,8 @@ import numpy as np
 
 from .. import _core
 from .._conventions import float_array
-from ._dim import dim_place, dim_yaw
-from ._legacy import WIDTH, assemble, legacy_features, prepare
+from ._dim import dim_yaw
+from ._layout import WIDTH
 from ._recover import recover_positions
 from ._skeleton import JOINT_NAMES, LEG_BONES, NUM_JOINTS, TARGET_LENGTHS
 
@@ -97,7 +97,7 @@ def features(
         raise ValueError(f"`feet_threshold` must be >= 0, got {feet_threshold!r}")
     lengths = _lengths(target_lengths)
     j64 = np.ascontiguousarray(arr, dtype=np.float64)
-    vecs = _features64(j64, mode, thr, rust=True, lengths=lengths)
+    vecs = _features64(j64, mode, thr, lengths)
     return vecs.astype(arr.dtype, copy=False)
 
 
@@ -115,22 +115,18 @@ def _lengths(target_lengths: Any) -> np.ndarray:
 
 
 def _features64(
-    j64: np.ndarray, mode: str, thr: float, rust: bool, lengths: np.ndarray = TARGET_LENGTHS
+    j64: np.ndarray, mode: str, thr: float, lengths: np.ndarray = TARGET_LENGTHS
 ) -> np.ndarray:
-    """The float64 vectors of checked joints: the Rust core (``rust``) or the NumPy reference.
+    """The float64 vectors of checked joints, in the Rust core (its NumPy reference, which the
+    tests hold it to, is :func:`dirinv.humanml3d._reference.features64`).
 
     legacy is one Rust call; dim prepares in Rust, finds the yaws in Python (the search and
     ``yaw_angle`` are Rust too) and assembles in Rust.
     """
     t = len(j64)
     if mode == "legacy":
-        if not rust:
-            return legacy_features(j64, thr, lengths)
         flat = _core.hml3d_legacy(j64.reshape(-1), t, lengths, thr)
         return flat.reshape(t - 1, WIDTH)
-    if not rust:
-        glob, phi, _ = dim_place(prepare(j64, lengths))
-        return assemble(glob, phi, thr, fold=False)
     pos = _core.hml3d_prepare(j64.reshape(-1), t, lengths).reshape(t, 22, 3)
     phi, _ = dim_yaw(pos)
     rel = np.ascontiguousarray(phi - phi[0])

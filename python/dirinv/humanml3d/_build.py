@@ -81,7 +81,7 @@ from ..io.body_model import BodyModel, load_body_model
 from ..io.errors import MotionFileError
 from ..motion import PathLike
 from ._api import features
-from ._legacy import LAYOUT
+from ._layout import LAYOUT
 from ._recover import recover_positions
 from ._skeleton import NUM_JOINTS, TARGET_LENGTHS, bone_lengths
 

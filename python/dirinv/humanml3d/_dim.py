@@ -5,7 +5,8 @@ forward; the identity for a body standing upright facing +Z), the clip's motion 
 is chosen by ``motion_direction(..., method="auto")`` (forward if it stays clear of the
 vertical, else left, else the exact optimum), and the root yaw is the yaw of r
 (``dirinv.yaw_angle``), unwrapped over time and Gaussian-smoothed like HumanML3D's forward
-direction (sigma 20 frames). Everything else is :func:`._legacy.assemble`.
+direction (sigma 20 frames). Everything else is the Rust core's ``hml3d_assemble`` (in NumPy:
+:func:`._reference.assemble`).
 """
 
 from __future__ import annotations
@@ -17,7 +18,7 @@ import numpy as np
 from .._yaw import yaw_angle
 from ..rotations import matrix_to_quat
 from ..search import motion_direction
-from ._legacy import rotate_y
+from ._layout import rotate_y
 from ._skeleton import F64, gaussian_smooth
 
 _PELVIS, _L_HIP, _R_HIP, _SPINE = 0, 1, 2, 3

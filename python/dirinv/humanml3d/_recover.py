@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ._legacy import rotate_y
+from ._layout import rotate_y
 from ._skeleton import F64
 
 

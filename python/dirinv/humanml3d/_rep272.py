@@ -51,7 +51,7 @@ from ..rotations import (
     sixd_to_matrix,
 )
 from ..search import motion_direction
-from ._legacy import yaw_matrices
+from ._layout import yaw_matrices
 from ._skeleton import F64, JOINT_NAMES, NUM_JOINTS
 
 __all__ = ["LAYOUT272", "WIDTH272", "Smpl272", "features272", "recover272", "recover272_smpl"]

@@ -1,16 +1,25 @@
-"""HumanML3D's ``process_file``, vectorised over frames in NumPy (the reference of the Rust path).
+"""The NumPy reference of HumanML3D's 263-dim features, against which the Rust path is tested.
 
-Steps, exactly as HumanML3D's code does them: uniform skeleton, floor, XZ origin, initial
-facing +Z from the across vector of frame 0, foot contacts, root yaw from the Gaussian-smoothed
-forward direction of its inverse kinematics (with its across vector quirk and the root of frame
-0 set to the identity), then the 263 features. The yaw-dependent half (:func:`assemble`) is
-shared with ``mode="dim"``, which only swaps the yaw.
+The library never calls this module: :func:`dirinv.humanml3d.features` runs the Rust core
+(``_core.hml3d_legacy``, ``hml3d_prepare``, ``hml3d_assemble``), and
+``tests/test_humanml3d.py`` checks it against :func:`features64` here, on every mode. What both
+need (the layout, rotations about +Y, the skeleton) is in :mod:`._layout` and
+:mod:`._skeleton`.
+
+``mode="legacy"`` is HumanML3D's ``process_file``, vectorised over frames, with its steps
+exactly as its code does them: uniform skeleton, floor, XZ origin, initial facing +Z from the
+across vector of frame 0, foot contacts, root yaw from the Gaussian-smoothed forward direction
+of its inverse kinematics (with its across vector quirk and the root of frame 0 set to the
+identity), then the 263 features. The yaw-dependent half (:func:`assemble`) is shared with
+``mode="dim"``, which only swaps the yaw (:func:`dirinv.humanml3d._dim.dim_place`).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ._dim import dim_place
+from ._layout import WIDTH, rotate_y, yaw_matrices
 from ._skeleton import (
     F64,
     FACE_JOINTS,
@@ -24,17 +33,6 @@ from ._skeleton import (
     uniform_skeleton,
 )
 
-#: Feature width and the layout of one vector.
-WIDTH = 263
-LAYOUT = {
-    "root_yaw_rate": slice(0, 1),
-    "root_xz_velocity": slice(1, 3),
-    "root_height": slice(3, 4),
-    "ric": slice(4, 67),
-    "rotations": slice(67, 193),
-    "local_velocity": slice(193, 259),
-    "foot_contacts": slice(259, 263),
-}
 _PAR = np.array(PARENTS[1:])
 _RPAR = np.array(ROTATION_PARENT[1:])
 _EPS = 1e-12
@@ -91,30 +89,6 @@ def legacy_yaw(glob: F64) -> F64:
     return np.asarray(phi, dtype=np.float64)
 
 
-def rotate_y(phi: F64, v: F64) -> F64:
-    """Vectors ``v`` (..., 3) rotated about +Y by ``phi`` (broadcast against ``v[..., 0]``).
-
-    >>> import numpy as np
-    >>> rotate_y(np.pi / 2, np.array([0.0, 0.0, 1.0])).round(12)  # +Z turns to +X
-    array([1., 0., 0.])
-    """
-    c, s = np.cos(phi), np.sin(phi)
-    x, y, z = v[..., 0], v[..., 1], v[..., 2]
-    return np.stack([c * x + s * z, y, c * z - s * x], axis=-1)
-
-
-def yaw_matrices(phi: F64) -> F64:
-    """(T, 3, 3) rotations about +Y by ``phi``."""
-    c, s = np.cos(phi), np.sin(phi)
-    m = np.zeros(phi.shape + (3, 3))
-    m[..., 0, 0] = c
-    m[..., 0, 2] = s
-    m[..., 1, 1] = 1.0
-    m[..., 2, 0] = -s
-    m[..., 2, 2] = c
-    return m
-
-
 def bone_rotations(glob: F64) -> F64:
     """(T, 21, 3, 3): per bone, the smallest rotation taking its rest axis to its direction
     (HumanML3D's ``qbetween``); a reversed bone gets a half turn about an axis normal to its
@@ -145,7 +119,7 @@ def assemble(glob: F64, phi: F64, feet_threshold: float, fold: bool) -> F64:
     ``phi`` (T,) (radians about +Y turning the body to face +Z). ``fold``: HumanML3D's yaw
     rate ``arcsin(sin(dphi / 2))``; else the plain half difference ``dphi / 2``."""
     t = len(glob)
-    out = np.empty((t - 1, 263), dtype=np.float64)
+    out = np.empty((t - 1, WIDTH), dtype=np.float64)
     half = 0.5 * np.diff(phi)
     out[:, 0] = np.arcsin(np.sin(half)) if fold else half
     step = glob[1:] - glob[:-1]
@@ -169,3 +143,19 @@ def legacy_features(joints: F64, feet_threshold: float, lengths: F64 = TARGET_LE
     pos = prepare(joints, lengths)
     glob = rotate_y(np.float64(initial_angle(pos)), pos)
     return assemble(glob, legacy_yaw(glob), feet_threshold, fold=True)
+
+
+def features64(joints: F64, mode: str, feet_threshold: float, lengths: F64 = TARGET_LENGTHS) -> F64:
+    """The (T - 1, 263) float64 vectors of checked float64 joints (T, 22, 3) in ``mode``
+    ("legacy" or "dim"), in NumPy: what ``dirinv.humanml3d._api._features64`` computes in Rust.
+
+    >>> import numpy as np
+    >>> from dirinv.humanml3d import _api
+    >>> j = np.cumsum(np.random.default_rng(0).normal(scale=0.1, size=(30, 22, 3)), axis=0)
+    >>> bool(np.allclose(features64(j, "dim", 0.002), _api._features64(j, "dim", 0.002)))
+    True
+    """
+    if mode == "legacy":
+        return legacy_features(joints, feet_threshold, lengths)
+    glob, phi, _ = dim_place(prepare(joints, lengths))
+    return assemble(glob, phi, feet_threshold, fold=False)
