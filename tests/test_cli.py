@@ -299,3 +299,18 @@ def test_features_direction_with_gf_or_dif_is_a_usage_error(tmp_path, capsys, ki
     assert "--direction applies to --kind dim only" in err
     rc, out, _ = _main(capsys, *args)
     assert rc == 0 and out.strip().endswith(".npz")
+
+
+def test_the_folder_scan_takes_its_suffixes_from_the_formats(tmp_path, monkeypatch):
+    """``collect_paths`` collects what ``dirinv.io``'s FORMATS name, nothing hard-coded: a
+    format added there is found in folders at once."""
+    from dirinv.io import _dispatch
+
+    claimed = [s for f in _dispatch.FORMATS for s in f.suffixes + f.found_as]
+    assert set(_dispatch.motion_suffixes()) == set(claimed)
+    (tmp_path / "a.bvh").write_text("HIERARCHY\n")
+    (tmp_path / "b.xyz").write_text("xyz")
+    assert [p.name for p in cli.collect_paths([tmp_path])] == ["a.bvh"]
+    extra = _dispatch.Format("XYZ", (".xyz",), lambda head: True, lambda p, o: None)
+    monkeypatch.setattr(_dispatch, "FORMATS", _dispatch.FORMATS + [extra])
+    assert [p.name for p in cli.collect_paths([tmp_path])] == ["a.bvh", "b.xyz"]

@@ -102,3 +102,45 @@ def test_missing_files_are_os_errors(tmp_path):
             read_motion(tmp_path / name)
     with pytest.raises(IsADirectoryError):
         read_motion(tmp_path)
+
+
+def test_one_function_decides_what_a_dirinv_npz_is(tmp_path):
+    """``motion.is_saved_motion`` (on ``_npz.dirinv_format``) is the only test of a saved
+    Motion: ``read_motion``'s dispatch and the CLI's folder scan agree on every kind of file."""
+    from amass_synthetic import write_amass
+
+    from dirinv import _npz, cli
+    from dirinv.io import _dispatch
+    from dirinv.motion import is_saved_motion
+
+    m = read_motion(dirinv.sample_path("run"))
+    files = {
+        "motion.npz": m.save(tmp_path / "motion.npz"),
+        "features.npz": dirinv.features(m).save(tmp_path / "features.npz"),
+        "amass.npz": write_amass(tmp_path / "amass.npz", T=10, width=165),
+        "other.npz": tmp_path / "other.npz",
+        "tagged.npz": tmp_path / "tagged.npz",
+        "text.npz": tmp_path / "text.npz",
+    }
+    np.savez(files["other.npz"], format=np.arange(3))
+    np.savez(files["tagged.npz"], format="someone.else/1")
+    files["text.npz"].write_text("not a zip")
+    formats = {k: _npz.dirinv_format(p) for k, p in files.items()}
+    assert formats == {
+        "motion.npz": "dirinv.Motion/1",
+        "features.npz": "dirinv.Features/1",
+        "amass.npz": None,
+        "other.npz": None,
+        "tagged.npz": None,
+        "text.npz": None,
+    }
+    saved = {k for k, p in files.items() if is_saved_motion(p)}
+    assert saved == {"motion.npz"}
+    dirinv_reader = next(f for f in _dispatch.FORMATS if f.read is _dispatch._read_dirinv_npz)
+    head = b"PK"
+    assert {k for k, p in files.items() if dirinv_reader.accepts(p, head)} == saved
+    scanned = {p.name for p in cli.collect_paths([tmp_path])}
+    assert scanned == saved | {"amass.npz"}
+    assert read_motion(files["motion.npz"]).num_frames == m.num_frames
+    with pytest.raises(MotionFileError, match="not a readable dirinv .npz"):
+        read_motion(files["features.npz"])  # the first .npz claimant names the problem

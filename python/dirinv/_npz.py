@@ -7,7 +7,8 @@ one atomically (:mod:`dirinv._atomic`).
 
 Checked reads: :func:`open_npz` opens an archive only after every member's ``.npy`` header
 has been checked against the bytes the archive holds (:class:`NpzSizeError`), and words the
-error for a file that is no archive.
+error for a file that is no archive; :func:`dirinv_format` is the one test of "is this an
+``.npz`` dirinv wrote, and of what".
 """
 
 from __future__ import annotations
@@ -19,7 +20,7 @@ import sys
 import zipfile
 import zlib
 from pathlib import Path
-from typing import IO, Any, Mapping, Tuple, Union
+from typing import IO, Any, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
@@ -217,3 +218,28 @@ def open_npz(path: Any, what: str) -> Any:
         z.close()
         raise
     return z
+
+
+def dirinv_format(path: Any) -> Optional[str]:
+    """The ``format`` tag of an ``.npz`` dirinv wrote (``"dirinv.Motion/1"``,
+    ``"dirinv.Features/1"``); None for any other file: not an archive, no ``format`` member,
+    or one that is not a ``"dirinv."`` string. Only that member is read.
+
+    >>> import tempfile, numpy as np
+    >>> from pathlib import Path
+    >>> d = Path(tempfile.mkdtemp())
+    >>> np.savez(d / "x.npz", format="dirinv.Motion/1"); np.savez(d / "y.npz", a=np.ones(2))
+    >>> dirinv_format(d / "x.npz"), dirinv_format(d / "y.npz"), dirinv_format(d / "none.npz")
+    ('dirinv.Motion/1', None, None)
+    """
+    try:
+        with zipfile.ZipFile(path) as zf:
+            if "format.npy" not in zf.namelist():
+                return None
+            with zf.open("format.npy") as f:
+                tag = np.lib.format.read_array(f, allow_pickle=False)
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile, zlib.error):
+        return None
+    if tag.ndim != 0 or tag.dtype.kind != "U" or not str(tag).startswith("dirinv."):
+        return None
+    return str(tag)

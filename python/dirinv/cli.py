@@ -49,21 +49,21 @@ from ._job.tasks import is_character_file as _is_character_file
 from ._job.tasks import is_motion_npz as _is_motion_npz
 from ._samples import samples
 from .humanml3d import build as hml3d_build
-
-MOTION_SUFFIXES = (".bvh", ".txt", ".json", ".npz")
-
+from .io._dispatch import motion_suffixes
 
 # ----------------------------------------------------------------------------- files
 
 
-def collect_paths(paths: Sequence[Path], suffixes: Sequence[str] = MOTION_SUFFIXES) -> List[Path]:
+def collect_paths(paths: Sequence[Path], suffixes: Optional[Sequence[str]] = None) -> List[Path]:
     """Files given, plus motion files found (recursively, sorted) in folders given.
 
-    Folders contribute files with one of ``suffixes``: by default ``.bvh`` files, DeepMimic
-    ``.txt``/``.json`` clips (character files are skipped) and ``.npz`` files that are AMASS
-    clips or saved Motions (feature files are skipped); files named explicitly are always
-    kept, so a bad one is reported.
+    Folders contribute files with one of ``suffixes``: by default those of the motion formats
+    (:func:`dirinv.io._dispatch.motion_suffixes`: ``.bvh`` files, DeepMimic ``.txt``/``.json``
+    clips, character files skipped, and ``.npz`` files that are AMASS clips or saved Motions,
+    feature files skipped); files named explicitly are always kept, so a bad one is reported.
     """
+    if suffixes is None:
+        suffixes = motion_suffixes()
     out: List[Path] = []
     for p in paths:
         if p.is_dir():
@@ -246,7 +246,7 @@ def cmd_features(args: argparse.Namespace) -> int:
             file=sys.stderr,
         )
         return 2
-    paths = collect_paths(args.paths, tuple(HML3D_READERS) if hml3d else MOTION_SUFFIXES)
+    paths = collect_paths(args.paths, tuple(HML3D_READERS) if hml3d else None)
     if not paths:
         print("error: no motion files found", file=sys.stderr)
         return 2

@@ -20,11 +20,26 @@ import numpy as np
 from . import _core, _kinematics
 from ._batch import floats
 from ._conventions import CORE_FLOATS, Vector3, float_array, parse_direction, parse_flag, parse_up
-from ._npz import atomic_savez, open_npz
+from ._npz import atomic_savez, dirinv_format, open_npz
 
 PathLike = Union[str, "Path"]
 
 _FORMAT = "dirinv.Motion/1"
+
+
+def is_saved_motion(path: PathLike) -> bool:
+    """Whether ``path`` is an ``.npz`` that :meth:`Motion.save` wrote (any version of its
+    format; :meth:`Motion.load` says if it cannot read this one). The one test of it: the
+    motion-file dispatch and the CLI's folder scan both ask here.
+
+    >>> import tempfile, dirinv
+    >>> from pathlib import Path
+    >>> m = dirinv.read_motion(dirinv.sample_path("run"))
+    >>> d = Path(tempfile.mkdtemp())
+    >>> is_saved_motion(m.save(d / "m.npz")), is_saved_motion(dirinv.features(m).save(d / "f"))
+    (True, False)
+    """
+    return (dirinv_format(path) or "").startswith("dirinv.Motion/")
 
 
 def _numbers(x: Any, what: str) -> np.ndarray:

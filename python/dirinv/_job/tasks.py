@@ -10,7 +10,6 @@ in this process, in worker processes or on a Dask cluster.
 from __future__ import annotations
 
 import math
-import zipfile
 from pathlib import Path
 from typing import Any, Dict, List, Optional
 
@@ -22,7 +21,7 @@ from ..humanml3d import features as hml3d_features
 from ..humanml3d import recover_joints
 from ..io import read_amass, read_motion
 from ..io.amass import humanml3d_joints, is_amass_npz
-from ..motion import Motion
+from ..motion import Motion, is_saved_motion
 from ..search import motion_direction
 from .model import FileResult, Output
 
@@ -52,13 +51,7 @@ def is_character_file(path: Path) -> bool:
 
 def is_motion_npz(path: Path) -> bool:
     """AMASS clips and saved Motions; not feature files, nor AMASS's ``shape.npz``."""
-    if is_amass_npz(path):
-        return True
-    try:
-        with np.load(path, allow_pickle=False) as z:
-            return "format" in z.files and str(z["format"]).startswith("dirinv.Motion/")
-    except (OSError, ValueError, EOFError, zipfile.BadZipFile):
-        return False
+    return is_amass_npz(path) or is_saved_motion(path)
 
 
 def read_clip(path: Path, up: Optional[str] = None) -> Motion:

@@ -4,9 +4,10 @@ The formats are the entries of :data:`FORMATS`, in order. A format claims file s
 and recognises the start of a file (``sniff``, given up to 4 KiB with a UTF-8 BOM and
 leading blanks removed); ``read`` turns the path and :class:`Options` into a Motion.
 To add a format, write its ``read(path, options)`` and add a :class:`Format` to
-:data:`FORMATS`. When several formats claim a suffix (two kinds of ``.npz``), the first
-whose ``sniff`` (and ``probe``, given the path, for formats that share a container: an
-AMASS ``.npz`` has ``poses`` and ``trans`` arrays, a dirinv one a ``format`` key) accepts
+:data:`FORMATS` (the CLI's folder scan takes its suffixes from there:
+:func:`motion_suffixes`). When several formats claim a suffix (two kinds of ``.npz``), the
+first whose ``sniff`` (and ``probe``, given the path, for formats that share a container: an
+AMASS ``.npz`` has ``poses`` and ``trans`` arrays, a dirinv one a ``format`` tag) accepts
 the file reads it (the first claimant if none does); a file whose suffix nobody claims goes
 to the first format whose ``sniff`` and ``probe`` accept it.
 """
@@ -18,14 +19,14 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Callable, List, Optional, Tuple
 
-from ..motion import Motion, PathLike
+from ..motion import Motion, PathLike, is_saved_motion
 from .amass import is_amass_npz, read_amass
 from .bvh import checked_frame_time, read_bvh
 from .deepmimic import read_deepmimic
 from .errors import MotionFileError
 from .rig import resolve_facing
 
-__all__ = ["FORMATS", "Format", "Options", "read_motion"]
+__all__ = ["FORMATS", "Format", "Options", "motion_suffixes", "read_motion"]
 
 #: Bytes of the file's start given to ``Format.sniff``.
 HEAD_BYTES = 4096
@@ -53,6 +54,9 @@ class Format:
     sniff: Callable[[bytes], bool]  # does a file starting with these bytes have the format?
     read: Callable[[Path, Options], Motion]
     probe: Optional[Callable[[Path], bool]] = None  # a closer look, for shared containers
+    #: Suffixes its files have that it does not claim (DeepMimic's .txt and .json, shared
+    #: with other files: sniffed instead); a folder scan collects these too.
+    found_as: Tuple[str, ...] = ()
 
     def accepts(self, path: Path, head: bytes) -> bool:
         """``sniff(head)`` and, if there is one, ``probe(path)``."""
@@ -82,15 +86,6 @@ def _read_deepmimic(path: Path, opts: Options) -> Motion:
     return _with_axes(read_deepmimic(path, character=opts.character), opts)
 
 
-def _has_format(path: Path) -> bool:
-    """A zip archive with a ``format`` array: what :meth:`Motion.save` writes."""
-    try:
-        with zipfile.ZipFile(path) as zf:
-            return "format.npy" in zf.namelist()
-    except (OSError, zipfile.BadZipFile):
-        return False
-
-
 def _read_amass(path: Path, opts: Options) -> Motion:
     return _with_axes(read_amass(path), opts)
 
@@ -109,12 +104,35 @@ def _read_dirinv_npz(path: Path, opts: Options) -> Motion:
 
 FORMATS: List[Format] = [
     Format("BVH", (".bvh",), lambda head: head[:9].upper() == b"HIERARCHY", _read_bvh),
-    Format("DeepMimic JSON", (), lambda head: head[:1] == b"{", _read_deepmimic),
     Format(
-        "a dirinv .npz", (".npz",), lambda head: head[:2] == b"PK", _read_dirinv_npz, _has_format
+        "DeepMimic JSON",
+        (),
+        lambda head: head[:1] == b"{",
+        _read_deepmimic,
+        found_as=(".txt", ".json"),
+    ),
+    Format(
+        "a dirinv .npz",
+        (".npz",),
+        lambda head: head[:2] == b"PK",
+        _read_dirinv_npz,
+        is_saved_motion,
     ),
     Format("AMASS .npz", (".npz",), lambda head: head[:2] == b"PK", _read_amass, is_amass_npz),
 ]
+
+
+def motion_suffixes() -> Tuple[str, ...]:
+    """The suffixes of motion files, from :data:`FORMATS` (claimed ones and ``found_as``),
+    in order and once each: what ``dirinv analyze DIR`` and ``dirinv features DIR`` collect.
+
+    >>> motion_suffixes()
+    ('.bvh', '.txt', '.json', '.npz')
+    """
+    found: List[str] = []
+    for f in FORMATS:
+        found += [s for s in f.suffixes + f.found_as if s not in found]
+    return tuple(found)
 
 
 def _head(path: Path) -> bytes:
