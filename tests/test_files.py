@@ -1,6 +1,9 @@
-"""Atomic writes: an unnamed file linked into place, or a temporary file beside the target
-then a rename; the portable route (``DIRINV_PORTABLE_FILES=1``, what Windows does) forced
-on Linux."""
+"""Atomic writes (``dirinv._atomic``) on both routes, each test run on both by the
+``files_route`` fixture: Linux's unnamed ``O_TMPFILE`` linked into place (no name exists
+until the file is whole), and the portable route (``DIRINV_PORTABLE_FILES=1``, what Windows
+does: a hidden named temporary moved over the target with ``os.replace``, no folder fsync).
+Their permissions, what a folder shows during a write, the environment switch, the portable
+fsync; and the core's CRC-32, which the ``.npz`` writer (``dirinv._npz``) uses."""
 
 import os
 import stat

@@ -11,6 +11,7 @@ import pytest
 from helpers import DEEPMIMIC
 
 import dirinv
+from dirinv import _atomic
 
 pytest.importorskip("matplotlib")
 import matplotlib.image as mpimg  # noqa: E402
@@ -77,7 +78,8 @@ def _assert_image(path: Path, min_kb: float = 15.0) -> None:
     assert rgb.std() > 0.05, "image is (nearly) blank"
     # Some colour, not only grey: the curves are drawn in colour.
     assert (rgb.max(axis=2) - rgb.min(axis=2)).max() > 0.3
-    assert not list(path.parent.glob(f".{path.name}.*.tmp")), "temporary file left behind"
+    left = list(path.parent.glob(f".{path.name}.*{_atomic.TMP_SUFFIX}"))  # what a write hides
+    assert not left, f"temporary file left behind: {left}"
 
 
 # ----------------------------------------------------------------------------- real clips

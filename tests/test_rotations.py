@@ -121,20 +121,13 @@ def test_matrix_to_sixd_is_the_first_two_columns():
         dirinv.matrix_to_sixd(bad)
 
 
-def test_quat_to_6d_is_a_deprecated_alias():
-    q = unit_quats(np.random.default_rng(7), 20)
-    with pytest.warns(DeprecationWarning, match="use dirinv.quat_to_sixd"):
-        old = dirinv.quat_to_6d(q)
-    assert np.array_equal(old, dirinv.quat_to_sixd(q))
-    wxyz = q[:, [3, 0, 1, 2]]
-    with pytest.warns(DeprecationWarning):
-        old_sf = dirinv.quat_to_6d(wxyz, scalar_first=True)
-    assert np.array_equal(old_sf, dirinv.quat_to_sixd(wxyz, scalar_first=True))
-    assert np.allclose(old_sf, old, atol=1e-15)
-    assert "quat_to_6d" not in dirinv.__all__ and "quat_to_sixd" in dirinv.__all__
+def test_the_unreleased_quat_to_6d_alias_is_gone_and_quat_to_sixd_does_not_warn():
+    """``quat_to_6d`` was deprecated within 0.1.0, which was never released: it is removed."""
+    assert not hasattr(dirinv, "quat_to_6d") and not hasattr(dirinv.rotations, "quat_to_6d")
+    assert "quat_to_sixd" in dirinv.__all__
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        dirinv.quat_to_sixd(q)  # the new name does not warn
+        assert dirinv.quat_to_sixd([0.0, 0.0, 0.0, 1.0]).tolist() == [1.0, 0, 0, 0, 1.0, 0]
 
 
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])

@@ -43,7 +43,6 @@ from .rotations import (
     sixd_to_matrix,
     sixd_to_quat,
 )
-from .rotations import quat_to_6d as quat_to_6d  # deprecated alias, kept out of __all__
 from .search import (
     ClearanceReport,
     MotionDirection,

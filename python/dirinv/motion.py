@@ -318,7 +318,8 @@ class Motion:
         return d
 
     def save(self, path: PathLike) -> Path:
-        """Write to ``path`` (``.npz``) atomically: a temporary file renamed into place."""
+        """Write to ``path`` (``.npz`` appended if missing) atomically (:mod:`dirinv._atomic`:
+        complete or absent, even after a crash); returns the path written."""
         return atomic_savez(path, **self.to_dict())
 
     @classmethod

@@ -15,13 +15,11 @@ by the angle in radians, as SMPL and AMASS store poses).
 Quaternions coming out are unit with ``w >= 0``; 6D vectors going in need not be orthonormal
 (Gram-Schmidt, as for a network's prediction).
 
-:func:`sign_continuous` removes ``q -> -q`` flips along a time axis. ``quat_to_6d`` is the
-deprecated old name of :func:`quat_to_sixd`.
+:func:`sign_continuous` removes ``q -> -q`` flips along a time axis.
 """
 
 from __future__ import annotations
 
-import warnings
 from typing import Any
 
 import numpy as np
@@ -332,39 +330,6 @@ def quat_to_tan_norm(quat: Any, *, scalar_first: bool = False) -> FloatArray:
     """
     m = quat_to_matrix(quat, scalar_first=scalar_first)
     return np.concatenate([m[..., :, 0], m[..., :, 2]], axis=-1)
-
-
-def quat_to_6d(quat: Any, *, scalar_first: bool = False) -> FloatArray:
-    """Deprecated alias of :func:`quat_to_sixd` (same arguments, same result).
-
-    .. deprecated::
-        ``quat_to_6d`` emits a ``DeprecationWarning``; call :func:`dirinv.quat_to_sixd`,
-        whose name lines up with :func:`sixd_to_quat` and :func:`sixd_to_matrix`.
-
-    Parameters
-    ----------
-    quat : array_like, shape (..., 4)
-    scalar_first : bool
-
-    Returns
-    -------
-    ndarray, shape (..., 6)
-        ``quat_to_sixd(quat, scalar_first=scalar_first)``.
-
-    Examples
-    --------
-    >>> import warnings, dirinv
-    >>> with warnings.catch_warnings():
-    ...     warnings.simplefilter("ignore", DeprecationWarning)
-    ...     dirinv.quat_to_6d([0.0, 0.0, 0.0, 1.0]).tolist()
-    [1.0, 0.0, 0.0, 0.0, 1.0, 0.0]
-    """
-    warnings.warn(
-        "dirinv.quat_to_6d is deprecated; use dirinv.quat_to_sixd (same arguments).",
-        DeprecationWarning,
-        stacklevel=2,
-    )
-    return quat_to_sixd(quat, scalar_first=scalar_first)
 
 
 def sixd_to_matrix(sixd: Any, *, layout: str = "columns") -> FloatArray:

@@ -1,5 +1,9 @@
-//! Non-temporal (streaming) stores for outputs too large to stay in cache: the one
-//! `unsafe` part of the yaw kernels, isolated here.
+//! Non-temporal (streaming) stores for outputs too large to stay in cache.
+//!
+//! One of the five modules of the core with `unsafe` code, all in the yaw kernels: this one
+//! (the SSE2 streaming stores), `stage` (whole-line staging of streamed outputs), and the
+//! AVX2 path: `fused` (its dispatch), `lanes` (the chunk) and `simd` (the row pass). The
+//! parsers, the search and the binding (`rust/python`) have none.
 
 /// Outputs at least this large (bytes) are written with non-temporal stores: they cannot
 /// stay in cache anyway, and streaming them saves the read of every output line.
