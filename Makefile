@@ -16,8 +16,8 @@ AARCH64_PY ?= $(CURDIR)/target/aarch64-python
 # The tests the aarch64 wheel runs under emulation: the kernels (every path), the search, the
 # parsers, the features and HumanML3D. The rest of the suite is Python over these.
 AARCH64_TESTS ?= test_reference.py test_kernel_paths.py test_invariance.py test_search.py \
-	test_edges.py test_invalid.py test_errors.py test_bvh.py test_bvh_malformed.py \
-	test_deepmimic.py test_features.py test_humanml3d.py
+	test_numerical_edges.py test_bad_rows.py test_bad_arguments.py test_bvh.py \
+	test_bvh_malformed.py test_deepmimic.py test_features.py test_humanml3d.py
 ARM := aarch64-unknown-linux-gnu
 
 # Windows, cross-built from Linux with Debian's mingw-w64 (the GNU toolchain; the release
@@ -41,8 +41,8 @@ test-rust: ## the Rust core's own tests
 	cargo test -p dirinv-core
 
 # The Python tests that run the fused yaw kernel; `make test` runs them on the auto path.
-KERNEL_TESTS := tests/test_reference.py tests/test_invariance.py tests/test_invalid.py \
-	tests/test_edges.py
+KERNEL_TESTS := tests/test_reference.py tests/test_invariance.py tests/test_bad_rows.py \
+	tests/test_numerical_edges.py
 
 test-kernels: ## every fused-kernel path, bit for bit: core yaw tests, test_kernel_paths.py, KERNEL_TESTS per path
 	# The core's yaw tests run every path the host has, each in turn (release: the

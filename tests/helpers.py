@@ -152,3 +152,33 @@ def torch_calls(mode):
             q, v, (-0.05, 1.0, 0.02), **kw
         ),
     }
+
+
+#: The identity quaternion (x, y, z, w).
+IDENT = [0.0, 0.0, 0.0, 1.0]
+#: The per-row yaw functions.
+ROW_FUNCS = [dirinv.yaw_angle, dirinv.yaw_quat, dirinv.canonicalize, dirinv.clearance]
+
+
+def _quat_calls():
+    """Every public function as f(quat) with the other arguments fixed and valid."""
+    calls = {f.__name__: f for f in ROW_FUNCS}
+    calls["rotate"] = lambda q, **kw: dirinv.rotate(q, np.ones(np.shape(q)[:-1] + (3,)), **kw)
+    calls["to_invariant"] = lambda q, **kw: dirinv.to_invariant(
+        q, np.ones(np.shape(q)[:-1] + (3,)), **kw
+    )
+    calls["cwv"] = lambda q, **kw: dirinv.canonicalize_with_vectors(
+        q, np.ones(np.shape(q)[:-1] + (2, 3)), **kw
+    )
+    calls["multiply a"] = lambda q, **kw: dirinv.multiply(q, np.ones(np.shape(q)), **kw)
+    return calls
+
+
+#: Every batch function as ``f(quat, **conventions)``, by name (tests of bad arguments and rows).
+QUAT_CALLS = _quat_calls()
+_NAME_OF = {"multiply a": "a"}
+
+
+def arg_name(call: str) -> str:
+    """The argument a call of QUAT_CALLS passes its quaternions as (``a`` for multiply)."""
+    return _NAME_OF.get(call, "quat")

@@ -1,5 +1,8 @@
-"""Bad input gets ValueError / TypeError naming the argument and the first bad row; never a
-Rust panic (pyo3's PanicException, a BaseException, must never reach the caller)."""
+"""Bad arguments get a ValueError or TypeError that names the argument: shapes that do not fit
+or broadcast, unknown conventions (``direction``, ``up``, ``scalar_first``, ``on_invalid``),
+non-numeric types; and never a Rust panic (pyo3's PanicException, a BaseException, must
+never reach the caller), whatever the input, ``out=`` aliasing or memory alignment. Bad
+*rows* of good arguments are tests/test_bad_rows.py."""
 
 from __future__ import annotations
 
@@ -8,38 +11,16 @@ import re
 
 import numpy as np
 import pytest
-from helpers import random_quats
+from helpers import IDENT, QUAT_CALLS, ROW_FUNCS, arg_name, random_quats
 
 import dirinv
 from dirinv import _core
+from dirinv._quat import up_in_root
 
-IDENT = [0.0, 0.0, 0.0, 1.0]
-ROW_FUNCS = [dirinv.yaw_angle, dirinv.yaw_quat, dirinv.canonicalize, dirinv.clearance]
-
-
-def _quat_calls():
-    """Every public function as f(quat) with the other arguments fixed and valid."""
-    calls = {f.__name__: f for f in ROW_FUNCS}
-    calls["rotate"] = lambda q, **kw: dirinv.rotate(q, np.ones(np.shape(q)[:-1] + (3,)), **kw)
-    calls["to_invariant"] = lambda q, **kw: dirinv.to_invariant(
-        q, np.ones(np.shape(q)[:-1] + (3,)), **kw
-    )
-    calls["cwv"] = lambda q, **kw: dirinv.canonicalize_with_vectors(
-        q, np.ones(np.shape(q)[:-1] + (2, 3)), **kw
-    )
-    calls["multiply a"] = lambda q, **kw: dirinv.multiply(q, np.ones(np.shape(q)), **kw)
-    return calls
+_arg = arg_name
 
 
-QUAT_CALLS = _quat_calls()
-NAME_OF = {"multiply a": "a"}
-
-
-def _arg(call: str) -> str:
-    return NAME_OF.get(call, "quat")
-
-
-# ----------------------------------------------------------------------------- shapes
+# ----------------------------------------------------------------------- shapes
 
 
 @pytest.mark.parametrize("call", list(QUAT_CALLS))
@@ -106,128 +87,7 @@ def test_ragged_lists():
         dirinv.rotate(IDENT, [[1.0, 2.0, 3.0], [1.0]])
 
 
-# ----------------------------------------------------------------------------- bad rows
-
-
-def _with_bad_row(shape, index, value):
-    q = np.tile(np.array(IDENT), shape + (1,))
-    q[index] = value
-    return q
-
-
-@pytest.mark.parametrize("dtype", [np.float64, np.float32], ids=lambda d: d.__name__)
-@pytest.mark.parametrize("call", list(QUAT_CALLS))
-def test_zero_norm_row_is_named(call, dtype):
-    arg = _arg(call)
-    q = _with_bad_row((50,), 37, 0.0).astype(dtype)
-    q[45] = 0.0  # a later bad row must not be the one reported
-    with pytest.raises(ValueError, match=re.escape(f"{arg}[37] has zero norm")):
-        QUAT_CALLS[call](q)
-
-
-@pytest.mark.parametrize("call", list(QUAT_CALLS))
-def test_multi_dim_index_is_named(call):
-    arg = _arg(call)
-    q = _with_bad_row((5, 9), (3, 7), 0.0)
-    with pytest.raises(ValueError, match=re.escape(f"{arg}[3, 7] has zero norm")):
-        QUAT_CALLS[call](q)
-
-
-@pytest.mark.parametrize("bad", [np.nan, np.inf, -np.inf])
-@pytest.mark.parametrize("call", list(QUAT_CALLS))
-def test_non_finite_row_is_named(call, bad):
-    arg = _arg(call)
-    q = _with_bad_row((5, 9), (2, 4, 1), bad)
-    msg = re.escape(f"{arg}[2, 4] is not finite (NaN or infinity)")
-    with pytest.raises(ValueError, match=msg):
-        QUAT_CALLS[call](q)
-
-
-def test_nan_beats_a_later_zero_and_vice_versa():
-    q = np.tile(np.array(IDENT), (10, 1))
-    q[3, 0], q[6] = np.nan, 0.0
-    with pytest.raises(ValueError, match=re.escape("quat[3] is not finite")):
-        dirinv.canonicalize(q)
-    q[3], q[2] = IDENT, 0.0
-    with pytest.raises(ValueError, match=re.escape("quat[2] has zero norm")):
-        dirinv.canonicalize(q)
-
-
-def test_first_bad_row_of_a_large_batch():
-    """Large enough to run in parallel chunks: the first bad row is still the one named."""
-    q = np.tile(np.array(IDENT, np.float32), (300_000, 1))
-    q[299_999, 0] = np.nan
-    q[170_001] = 0.0
-    q[170_000, 2] = np.inf
-    with pytest.raises(ValueError, match=re.escape("quat[170000] is not finite")):
-        dirinv.yaw_quat(q)
-
-
-def test_bad_rows_are_named_in_the_callers_own_shape():
-    """Under broadcasting the index is into the caller's array, not the broadcast one."""
-    v = np.ones((6, 5, 3))
-    q = _with_bad_row((6, 1), (4, 0), 0.0)  # (T, 1, 4) with (T, J, 3)
-    for fn in (dirinv.rotate, dirinv.to_invariant):
-        with pytest.raises(ValueError, match=re.escape("quat[4, 0] has zero norm")):
-            fn(q, v)
-    q = _with_bad_row((1, 5), (0, 2), 0.0)  # (1, J, 4) with (T, J, 3)
-    for fn in (dirinv.rotate, dirinv.to_invariant):
-        with pytest.raises(ValueError, match=re.escape("quat[0, 2] has zero norm")):
-            fn(q, v)
-    q = _with_bad_row((), (), 0.0)  # (4,) with (N, 3)
-    with pytest.raises(ValueError, match=re.escape("quat has zero norm")):
-        dirinv.rotate(q, v)
-    vv = np.ones((5, 3))  # vectors (J, 3) shared by all frames
-    vv[4, 2] = np.nan
-    with pytest.raises(ValueError, match=re.escape("vectors[4] is not finite")):
-        dirinv.to_invariant(np.tile(np.array(IDENT), (6, 1, 1)), vv)
-    a = _with_bad_row((5, 1), (3, 0), 0.0)
-    with pytest.raises(ValueError, match=re.escape("a[3, 0] has zero norm")):
-        dirinv.multiply(a, np.ones((1, 4, 4)))
-    with pytest.raises(ValueError, match=re.escape("b[3, 0] has zero norm")):
-        dirinv.multiply(np.ones((1, 4, 4)), a)
-
-
-@pytest.mark.parametrize("bad", [np.nan, np.inf])
-def test_non_finite_vector_is_named(bad):
-    q = np.tile(np.array(IDENT), (4, 1, 1))
-    v = np.ones((4, 6, 3))
-    v[2, 3, 1] = bad
-    v[3, 0, 0] = bad
-    msg = re.escape("vectors[2, 3] is not finite (NaN or infinity); every row of `vectors` must be")
-    for call in (
-        lambda: dirinv.to_invariant(q, v),
-        lambda: dirinv.rotate(q, v),
-        lambda: dirinv.canonicalize_with_vectors(q[:, 0], v),
-    ):
-        with pytest.raises(ValueError, match=msg):
-            call()
-
-
-def test_zero_and_large_vectors_are_fine():
-    """Vectors are not normalised: zero ones are valid, so are large finite ones."""
-    q = np.array([IDENT, [0.0, 1.0, 0.0, 1.0]])
-    v = np.array([[0.0, 0.0, 0.0], [1e308, -1e308, 1e308]])
-    assert np.array_equal(dirinv.to_invariant(q[:1], v[:1]), v[:1])
-    res = dirinv.to_invariant(q[:1], v[1:])
-    assert np.array_equal(res, v[1:])
-    v32 = np.array([[3e38, 3e38, -3e38]], np.float32)
-    assert np.array_equal(dirinv.to_invariant(np.float32(IDENT), v32), v32)
-
-
-def test_tiny_and_huge_quaternions_are_fine():
-    """Quaternions are normalised: a finite non-zero one is valid whatever its scale."""
-    q = np.array([0.1, 0.7, -0.2, 0.6])
-    want = dirinv.canonicalize(q)
-    for s in (1e-150, 1e-200, 1e150, 1e300):
-        np.testing.assert_allclose(dirinv.canonicalize(q * s), want, rtol=0, atol=1e-14)
-    want32 = dirinv.canonicalize(q.astype(np.float32))
-    for s in (1e-20, 1e-30, 1e20, 1e37):
-        got = dirinv.canonicalize((q * s).astype(np.float32))
-        np.testing.assert_allclose(got, want32, rtol=0, atol=1e-6)
-
-
-# ----------------------------------------------------------------------------- conventions
+# ------------------------------------------------------------------ conventions
 
 
 DIRECTION_HELP = re.escape("Expected `direction` to be one of 'x', 'y', 'z', '-x', '-y', '-z'")
@@ -252,13 +112,6 @@ def test_bad_directions(fn):
     for obj in (object(), {"x": 1}, ["a", "b", "c"]):
         with pytest.raises(TypeError, match=DIRECTION_HELP):
             fn(IDENT, obj)
-
-
-def test_tiny_and_huge_directions_are_fine():
-    q = np.array([[0.1, 0.7, -0.2, 0.6]])
-    want = dirinv.yaw_angle(q, [1.0, 0.0, 1.0])
-    for s in (1e-300, 1e-320, 1e300):
-        np.testing.assert_allclose(dirinv.yaw_angle(q, [s, 0.0, s]), want, atol=1e-14)
 
 
 def test_direction_names_are_forgiving_about_case_and_sign():
@@ -308,7 +161,29 @@ def test_numpy_and_integer_flags_are_fine():
         assert np.array_equal(dirinv.canonicalize(q, scalar_first=flag), want)
 
 
-# ----------------------------------------------------------------------------- types
+CALLS = {
+    "yaw_angle": lambda **k: dirinv.yaw_angle([0, 0, 0, 1.0], **k),
+    "yaw_quat": lambda **k: dirinv.yaw_quat([0, 0, 0, 1.0], **k),
+    "canonicalize": lambda **k: dirinv.canonicalize([0, 0, 0, 1.0], **k),
+    "clearance": lambda **k: dirinv.clearance([0, 0, 0, 1.0], **k),
+    "to_invariant": lambda **k: dirinv.to_invariant([0, 0, 0, 1.0], [1.0, 0, 0], **k),
+    "canonicalize_with_vectors": lambda **k: dirinv.canonicalize_with_vectors(
+        [[0, 0, 0, 1.0]], [[[1.0, 0, 0]]], **k
+    ),
+    "rotate": lambda **k: dirinv.rotate([0, 0, 0, 1.0], [1.0, 0, 0], **k),
+    "multiply": lambda **k: dirinv.multiply([0, 0, 0, 1.0], [0, 0, 0, 1.0], **k),
+    "up_in_root": lambda **k: up_in_root([0, 0, 0, 1.0], **k),
+}
+
+
+@pytest.mark.parametrize("name", sorted(CALLS))
+@pytest.mark.parametrize("value", ["NaN", "skip", None, 1])
+def test_on_invalid_is_validated(name, value):
+    with pytest.raises(ValueError, match=r'`on_invalid` must be "raise" or "nan"'):
+        CALLS[name](on_invalid=value)
+
+
+# ------------------------------------------------------------------------ types
 
 
 BAD_TYPES = [
@@ -335,7 +210,7 @@ def test_wrong_types_are_type_errors(bad):
         dirinv.multiply(IDENT, bad)
 
 
-# ----------------------------------------------------------------------------- never a panic
+# ---------------------------------------------------------------- never a panic
 
 
 def _nasty_quats():
@@ -504,17 +379,6 @@ def test_compiled_layer_copies_an_input_that_overlaps_its_output():
     assert isinstance(info.value, ValueError)
     assert np.array_equal(both, before)
     _core.canonicalize_with_vectors(both[:4], both[4:7], 1, d, "y", False, both[16:20], both[20:23])
-
-
-def test_row_error_carries_its_fields():
-    q = np.tile(np.array(IDENT), (5, 1))
-    q[3] = 0.0
-    out = np.empty(5)
-    with pytest.raises(_core.RowError) as info:
-        _core.yaw_angle(q.reshape(-1), [1.0, 0.0, 0.0], "y", False, out)
-    msg, arg, row, kind = info.value.args
-    assert (msg, arg, row, kind) == ("quat[3] has zero norm", "quat", 3, "zero norm")
-    assert isinstance(info.value, ValueError)
 
 
 def test_misaligned_arrays_are_copied_not_refused():

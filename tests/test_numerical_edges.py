@@ -1,18 +1,21 @@
-"""Numerical edges of the batch functions: clearance ~1e-12, quaternion norms from 1e-30 to
-1e30, q versus -q, directions a hair from vertical, float32 near singular frames. Results
-are finite, invariant where the maths says so and continuous wherever the maths is."""
+"""Numerical edges of good input: clearance ~1e-12, quaternion norms from 1e-300 to 1e300,
+vectors and directions from zero or denormal to huge, q versus -q, directions a hair from
+vertical, float32 near singular frames. All of it is valid input: results are finite,
+invariant where the maths says so and continuous wherever the maths is."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import random_quats
+from helpers import IDENT, random_quats
 
 import dirinv
 from dirinv._quat import rotation_about_up
 
 DTYPES = [np.float64, np.float32]
+
 TOL = {np.float64: 1e-9, np.float32: 2e-4}
+
 SCALES = [1e-30, 1e-20, 1e-8, 1.0, 1e8, 1e20, 1e30]
 
 
@@ -166,3 +169,36 @@ def test_denormal_and_huge_components_in_one_quaternion(dtype):
         _same_rotation(out, f(unit.astype(dtype), "x"), TOL[dtype])
     assert np.isfinite(dirinv.yaw_angle(q, "x")).all()
     assert np.isfinite(dirinv.clearance(q, "x")).all()
+
+
+# ----------------------------------------------------- extreme but valid values
+
+
+def test_zero_and_large_vectors_are_fine():
+    """Vectors are not normalised: zero ones are valid, so are large finite ones."""
+    q = np.array([IDENT, [0.0, 1.0, 0.0, 1.0]])
+    v = np.array([[0.0, 0.0, 0.0], [1e308, -1e308, 1e308]])
+    assert np.array_equal(dirinv.to_invariant(q[:1], v[:1]), v[:1])
+    res = dirinv.to_invariant(q[:1], v[1:])
+    assert np.array_equal(res, v[1:])
+    v32 = np.array([[3e38, 3e38, -3e38]], np.float32)
+    assert np.array_equal(dirinv.to_invariant(np.float32(IDENT), v32), v32)
+
+
+def test_tiny_and_huge_quaternions_are_fine():
+    """Quaternions are normalised: a finite non-zero one is valid whatever its scale."""
+    q = np.array([0.1, 0.7, -0.2, 0.6])
+    want = dirinv.canonicalize(q)
+    for s in (1e-150, 1e-200, 1e150, 1e300):
+        np.testing.assert_allclose(dirinv.canonicalize(q * s), want, rtol=0, atol=1e-14)
+    want32 = dirinv.canonicalize(q.astype(np.float32))
+    for s in (1e-20, 1e-30, 1e20, 1e37):
+        got = dirinv.canonicalize((q * s).astype(np.float32))
+        np.testing.assert_allclose(got, want32, rtol=0, atol=1e-6)
+
+
+def test_tiny_and_huge_directions_are_fine():
+    q = np.array([[0.1, 0.7, -0.2, 0.6]])
+    want = dirinv.yaw_angle(q, [1.0, 0.0, 1.0])
+    for s in (1e-300, 1e-320, 1e300):
+        np.testing.assert_allclose(dirinv.yaw_angle(q, [s, 0.0, s]), want, atol=1e-14)
