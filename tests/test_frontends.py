@@ -7,15 +7,15 @@ from __future__ import annotations
 import importlib
 import inspect
 import re
-from pathlib import Path
 
 import pytest
+from helpers import REPO
 
 import dirinv
 from dirinv import _docstrings, _quat, _yaw
 from dirinv._frontends import FRONTENDS, OPERATIONS, main, markdown
 
-PAGE = Path(__file__).resolve().parents[1] / "docs" / "frontends.md"
+PAGE = REPO / "docs" / "frontends.md"  # the source tree (DIRINV_REPO for a copy of tests/)
 _NEEDS = {
     "torch": ("torch", "dirinv.torch needs PyTorch"),
     "dask": ("distributed", "dirinv.dask needs dask"),
