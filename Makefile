@@ -16,8 +16,8 @@ AARCH64_PY ?= $(CURDIR)/target/aarch64-python
 # The tests the aarch64 wheel runs under emulation: the kernels (every path), the search, the
 # parsers, the features and HumanML3D. The rest of the suite is Python over these.
 AARCH64_TESTS ?= test_reference.py test_kernel_paths.py test_invariance.py test_search.py \
-	test_numerical_edges.py test_bad_rows.py test_bad_arguments.py test_bvh.py \
-	test_bvh_malformed.py test_deepmimic.py test_features.py test_humanml3d.py
+	test_numerical_edges.py test_bad_rows.py test_bad_arguments.py io/test_bvh.py \
+	io/test_bvh_malformed.py io/test_deepmimic.py test_features.py humanml3d/test_humanml3d.py
 ARM := aarch64-unknown-linux-gnu
 
 # Windows, cross-built from Linux with Debian's mingw-w64 (the GNU toolchain; the release

@@ -3,7 +3,7 @@
 Not a dependency and never copied: the notebooks' code cells are read from the checkout and
 executed (they need torch, and the checkout's own ``human_body_prior``). Used by
 ``benches/bench_humanml3d.py`` (the whole build against theirs) and by
-``tests/test_humanml3d_build.py`` (legacy against theirs, where ``HUMANML3D_REPO`` names a
+``tests/humanml3d/test_humanml3d_build.py`` (legacy against theirs, where ``HUMANML3D_REPO`` names a
 checkout). pandas and tqdm, which the notebooks import, are replaced by two small stand-ins.
 """
 

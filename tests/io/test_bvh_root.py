@@ -4,14 +4,13 @@ ROOT) and ``frame_time=``, on synthetic rigs and on Bandai Namco's files, whose
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import numpy as np
 import pytest
+from helpers import DATA
 
 import dirinv
 
-CORPUS = Path(__file__).resolve().parents[1] / ".." / "shared" / "data" / "corpus" / "dance"
+CORPUS = DATA / "corpus" / "dance"
 BANDAI = sorted(CORPUS.glob("bandai_*.bvh"))
 
 
