@@ -107,9 +107,12 @@ fn deepmimic_fast_path_is_bounded_by_the_file() {
     file.extend(std::iter::repeat_n(b']', 200_000));
     file.push(b'}');
     let (peak, r) = peak_of(|| dirinv_core::deepmimic::frames_table(&file));
-    assert!(r.is_none()); // not a table: the caller's JSON route words the error
+    // Not a table: the caller's JSON route words the error.
+    assert!(r.is_none());
+    // 4 KiB of slack, as below: the counter is global, and libtest's other threads allocate
+    // a few bytes now and then (under Wine a 78-byte one failed CI: 400,090 for 400,012).
     assert!(
-        peak <= file.len(),
+        peak <= file.len() + 4096,
         "peak {peak} bytes for a {}-byte file",
         file.len()
     );
