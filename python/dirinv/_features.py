@@ -174,9 +174,9 @@ def features(
     Feature arrays (per-frame ones have ``T`` rows, velocities are forward differences from frame
     ``t`` to ``t + 1`` and have ``T - 1`` rows, expressed in the frame of ``t``):
 
-    ===================  ==========  ===========================================================
+    ===================  =========== ================================== ===========================
     name                 shape       kind "dif" / "dim"                 kind "gf" (acRNN)
-    ===================  ==========  ===========================================================
+    ===================  =========== ================================== ===========================
     ``root_height``      (T,)        ``p_t[u]``                         same
     ``joint_pos``        (T, J, 3)   ``G_t (P_tj - p_t)``               ``P_tj - p_t`` (world axes)
     ``joint_rot``        (T, J, R)   ``G_t Q_tj``                       ``Q_tj``
@@ -184,7 +184,7 @@ def features(
     ``yaw_rate``         (T-1,)      ``wrap(theta_t - theta_t+1) / dt`` --
     ``root_planar_vel``  (T-1, 2)    ``[G_t (p_t+1 - p_t) / dt][h]``    --
     ``root_vel``         (T-1, 3)    --                                 ``(p_t+1 - p_t) / dt``
-    ===================  ==========  ===========================================================
+    ===================  =========== ================================== ===========================
 
     ``wrap`` maps to (-pi, pi], so ``yaw_rate`` is the derivative of the *unwrapped* yaw ``psi``
     in rad/s (positive: turning counter-clockwise about +up) as long as the root turns by less

@@ -172,7 +172,7 @@ def canonicalize(
 def clearance(
     quat: Any, direction: Any = "x", *, up: str = "y", scalar_first: bool = False
 ) -> np.ndarray:
-    """arccos(|g(r) . up|), evaluated as atan2(|horizontal|, |vertical|)."""
+    """``arccos(|g(r) . up|)``, evaluated as ``atan2(|horizontal|, |vertical|)``."""
     up = parse_up(up)
     r = parse_direction(direction)
     rp = _rotate_xyzw(_xyzw(quat, scalar_first), r)
@@ -232,7 +232,7 @@ def fibonacci_sphere(n: int) -> np.ndarray:
 
 
 def _worst(p: np.ndarray, r: np.ndarray) -> Tuple[float, int, float]:
-    """(max_t |r . p_t|, lowest t attaining it, clearance at that frame)."""
+    """(``max_t |r . p_t|``, lowest t attaining it, clearance at that frame)."""
     d = np.abs(p @ r)
     t = int(np.argmax(d))
     clearance = float(np.arctan2(np.linalg.norm(np.cross(r, p[t])), d[t]))
@@ -249,7 +249,7 @@ def grid_direction(
     block: int = 64,
 ) -> Tuple[int, np.ndarray, float, int, float]:
     """Algorithm 1 of Ma et al. (2019), plainly: score every lattice direction by its worst
-    frame, max_t |r . p_t|, and keep the lowest score (ties: lowest index).
+    frame, ``max_t |r . p_t|``, and keep the lowest score (ties: lowest index).
 
     Returns ``(index, direction, max_dot, worst_frame, clearance)``. ``lattice`` replaces
     :func:`fibonacci_sphere` (e.g. dirinv's own points); ``block`` candidates are scored per
@@ -270,7 +270,7 @@ def hull_direction(
 ) -> Tuple[np.ndarray, float, int, float]:
     """The exact optimum through scipy.spatial.ConvexHull (Qhull) of {+-p_t}.
 
-    max_t |r . p_t| is the support function of K = conv{+-p_t}; its minimum over unit r is
+    ``max_t |r . p_t|`` is the support function of ``K = conv{+-p_t}``; its minimum over unit r is
     the distance from the origin to K's nearest facet, attained at that facet's normal.
     Returns ``(direction, max_dot, worst_frame, clearance)``. Needs scipy; the clip must not
     be degenerate (all p_t on one great circle or on one line). ``points`` gives p_t directly.

@@ -6,7 +6,7 @@ the frame rate as ``mocap_framerate`` (SMPL-H releases) or ``mocap_frame_rate`` 
 releases). The world is Z-up. :func:`read_amass` returns
 
 - without ``model``: a one-joint Motion ("pelvis"): root rotation ``poses[:, :3]``, root
-  position ``trans``, enough for :func:`dirinv.analyze`-style work and
+  position ``trans``, enough for ``dirinv analyze``-style work and
   :func:`dirinv.motion_direction` (the pelvis's true position is ``trans`` plus a constant,
   its rest location, which needs the model);
 - with ``model``: the model's 52 or 55 joints (:mod:`dirinv.io.body_model`).

@@ -26,8 +26,8 @@ host synchronisation on a device). ProtoMotions' own signatures (``w_last``) are
 The one-line change: ``from dirinv.torch.isaacgym import calc_heading_quat_inv`` in place
 of theirs, then ``calc_heading_quat_inv(root_rot, direction=r)`` with ``r`` the clip's
 motion direction. For the angle theta of :func:`dirinv.torch.yaw_angle`,
-``calc_heading = -theta`` and ``calc_heading_quat_inv`` is the rotation :func:`yaw_quat`
-gives, up to the quaternion's sign.
+``calc_heading = -theta`` and ``calc_heading_quat_inv`` is the rotation
+:func:`dirinv.torch.yaw_quat` gives, up to the quaternion's sign.
 
 Examples
 --------
