@@ -26,6 +26,7 @@ WINDOWS_TARGET := x86_64-pc-windows-gnu
 WINE ?= wine
 
 .PHONY: help build-dev test test-rust test-kernels test-rust-aarch64 lint fmt typecheck bench fuzz wheel \
+	docs docs-test \
 	wheel-aarch64 sdist test-wheel test-wheel-aarch64 test-sdist cross-windows test-windows
 
 help: ## list the verbs
@@ -60,12 +61,12 @@ lint: ## rustfmt check, clippy and rustdoc with warnings as errors, ruff check a
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --document-private-items --quiet
-	ruff check python tests benches
-	ruff format --check python tests benches
+	ruff check python tests benches docs
+	ruff format --check python tests benches docs
 
 fmt: ## format the Rust and Python code (cargo fmt, ruff format; `ruff check --fix` sorts imports)
 	cargo fmt --all
-	ruff format python tests benches
+	ruff format python tests benches docs
 
 typecheck: ## mypy --strict on the package, and the _core.pyi stub against the compiled module
 	# Both always run, so one CI log shows every type error; either one failing fails the verb.
@@ -74,8 +75,22 @@ typecheck: ## mypy --strict on the package, and the _core.pyi stub against the c
 	$(PYTHON) -m mypy.stubtest dirinv._core || status=1
 	exit $$status
 
-bench: ## the full benchmark harness (about 5 minutes)
+bench: ## the full benchmark harness (docs/performance.md gives the latest run and its time)
 	$(PYTHON) benches/bench.py
+
+# The manual: Sphinx + pydata-sphinx-theme + numpydoc + myst-parser (docs/architecture.md
+# says why). -E rereads every page, so a warning on an unchanged page is not hidden by the
+# cache; -n makes every unresolved cross-reference a warning, -W every warning an error.
+DOCS_BUILD ?= docs/_build
+
+docs: ## the manual into docs/_build/html, warnings as errors (needs: pip install -e ".[docs]")
+	$(PYTHON) -m sphinx -b html -E -W --keep-going -n -q docs $(DOCS_BUILD)/html
+	echo "built $(DOCS_BUILD)/html/index.html"
+
+docs-test: ## after make docs: the reference's inventory, and its pages in headless Chromium (screenshots in docs/_build/screenshots)
+	# Required here: a missing Chromium or built site fails instead of skipping.
+	DIRINV_DOCS_BUILD="$(abspath $(DOCS_BUILD))" DIRINV_DOCS_REQUIRE=1 \
+		$(PYTHON) -m pytest -q -p no:cacheprovider tests/test_docs_site.py
 
 fuzz: ## every cargo-fuzz target for FUZZ_SECONDS (default 50) each; installs cargo-fuzz if missing
 	bash rust/fuzz/run.sh
