@@ -1,7 +1,7 @@
 """``.. dirinv-help:: [SUBCOMMAND ...]``: the command line's ``--help``, run at build time.
 
 The text is what ``dirinv SUBCOMMAND --help`` prints, produced by the package's own parser
-(``dirinv.cli.build_parser``) at 88 columns, so the manual cannot drift from the CLI.
+(``dirinv.cli.build_parser``) at 80 columns, so the manual cannot drift from the CLI.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from docutils import nodes
 from docutils.parsers.rst import Directive
 from sphinx.application import Sphinx
 
-WIDTH = "88"
+WIDTH = "80"
 
 
 def _subparser(parser: argparse.ArgumentParser, path: List[str]) -> argparse.ArgumentParser:
