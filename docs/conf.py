@@ -52,7 +52,7 @@ extensions = [
 
 source_suffix = {".md": "markdown", ".rst": "restructuredtext"}
 root_doc = "index"
-exclude_patterns = ["_build", "README.md", "**/.ipynb_checkpoints"]
+exclude_patterns = ["_build"]
 templates_path: list[str] = []
 
 # MyST: headings get anchors (#install), so [text](page.md#anchor) links are checked.

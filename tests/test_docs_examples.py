@@ -156,3 +156,21 @@ def test_relative_links_name_files_that_exist(page):
         if target.startswith("api/generated/"):  # made by the docs build
             continue
         assert (page.parent / target).exists(), f"{page.name} links to missing {target}"
+
+
+def test_the_readme_is_a_front_door():
+    """Under 250 lines, opening with the two commands a new user types, exactly."""
+    text = (REPO / "README.md").read_text(encoding="utf-8")
+    lines = text.splitlines()
+    assert len(lines) < 250, f"README.md has {len(lines)} lines: move detail into docs/"
+    first_block = text.split("```bash\n", 1)[1].split("```", 1)[0]
+    commands = [line.split("#", 1)[0].strip() for line in first_block.splitlines()]
+    assert commands == [
+        "pip install . && dirinv analyze",
+        'pip install ".[test]" && python -m pytest -q',
+    ]
+    assert text.index("```bash") < text.index("\n## "), "the commands come before any section"
+    # Every page of the manual is linked from it.
+    for page in ("getting-started", "direction", "conventions", "torch", "humanml3d", "corpus",
+                 "performance", "study", "architecture"):  # fmt: skip
+        assert f"(docs/{page}.md" in text, page
