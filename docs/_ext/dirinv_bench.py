@@ -7,7 +7,8 @@ the page):
 ``.. dirinv-bench-table:: bench/latest.json``
     ``:section:`` a dotted path to a list of rows (``workload_a.rows``, ``search``);
     ``:columns:`` the row keys to show, each optionally ``key=Heading``;
-    ``:where:`` ``key=value`` filters (``frames=1000000``), comma-separated, all must hold.
+    ``:where:`` filters, comma-separated, all must hold: ``key=value`` (``frames=1000000``),
+    or a bare ``key``: rows that have it (sections whose rows are of several kinds).
 
 ``.. dirinv-bench-machine:: bench/latest.json``
     One paragraph: date, CPU, cores, versions, total seconds, failures.
@@ -21,7 +22,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Any, Dict, List, Tuple
+from typing import Any, Dict, List, Optional, Tuple
 
 from docutils import nodes
 from docutils.parsers.rst import Directive, directives
@@ -68,8 +69,15 @@ def rows_of(data: Dict[str, Any], section: str) -> List[Dict[str, Any]]:
     return node
 
 
-def _matches(row: Dict[str, Any], where: List[Tuple[str, str]]) -> bool:
-    return all(fmt(row.get(k)).replace(",", "") == v or str(row.get(k)) == v for k, v in where)
+def _matches(row: Dict[str, Any], where: List[Tuple[str, Optional[str]]]) -> bool:
+    for key, value in where:
+        got = row.get(key)
+        if value is None:
+            if got is None:
+                return False
+        elif fmt(got).replace(",", "") != value and str(got) != value:
+            return False
+    return True
 
 
 class BenchTable(Directive):
@@ -90,10 +98,10 @@ class BenchTable(Directive):
         for spec in self.options["columns"].split(","):
             key, _, head = spec.strip().partition("=")
             cols.append((key, head or key))
-        where = []
+        where: List[Tuple[str, Optional[str]]] = []
         for spec in filter(None, (s.strip() for s in self.options.get("where", "").split(","))):
-            key, _, value = spec.partition("=")
-            where.append((key, value))
+            key, eq, value = spec.partition("=")
+            where.append((key, value if eq else None))
         rows = [r for r in rows if _matches(r, where)]
         if not rows:
             raise self.error(f"{path}: no row of {self.options['section']} matches {where}")
