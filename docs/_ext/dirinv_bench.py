@@ -8,7 +8,8 @@ the page):
     ``:section:`` a dotted path to a list of rows (``workload_a.rows``, ``search``);
     ``:columns:`` the row keys to show, each optionally ``key=Heading``;
     ``:where:`` filters, comma-separated, all must hold: ``key=value`` (``frames=1000000``),
-    or a bare ``key``: rows that have it (sections whose rows are of several kinds).
+    ``key=max`` (the rows at the largest value of ``key``: the biggest batch of the run), or a
+    bare ``key``: rows that have it (sections whose rows are of several kinds).
 
 ``.. dirinv-bench-machine:: bench/latest.json``
     One paragraph: date, CPU, cores, versions, total seconds, failures.
@@ -101,6 +102,8 @@ class BenchTable(Directive):
         where: List[Tuple[str, Optional[str]]] = []
         for spec in filter(None, (s.strip() for s in self.options.get("where", "").split(","))):
             key, eq, value = spec.partition("=")
+            if value == "max":
+                value = fmt(max(r[key] for r in rows if r.get(key) is not None)).replace(",", "")
             where.append((key, value if eq else None))
         rows = [r for r in rows if _matches(r, where)]
         if not rows:
