@@ -25,7 +25,7 @@ ARM := aarch64-unknown-linux-gnu
 WINDOWS_TARGET := x86_64-pc-windows-gnu
 WINE ?= wine
 
-.PHONY: help build-dev test test-rust test-kernels test-rust-aarch64 lint fmt typecheck bench fuzz wheel \
+.PHONY: help build-dev test test-rust test-kernels test-rust-aarch64 lint fmt typecheck bench study study-quick fuzz wheel \
 	wheel-aarch64 sdist test-wheel test-wheel-aarch64 test-sdist cross-windows test-windows
 
 help: ## list the verbs
@@ -60,12 +60,12 @@ lint: ## rustfmt check, clippy and rustdoc with warnings as errors, ruff check a
 	cargo fmt --all -- --check
 	cargo clippy --workspace --all-targets -- -D warnings
 	RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --document-private-items --quiet
-	ruff check python tests benches
-	ruff format --check python tests benches
+	ruff check python tests benches studies
+	ruff format --check python tests benches studies
 
 fmt: ## format the Rust and Python code (cargo fmt, ruff format; `ruff check --fix` sorts imports)
 	cargo fmt --all
-	ruff format python tests benches
+	ruff format python tests benches studies
 
 typecheck: ## mypy --strict on the package, and the _core.pyi stub against the compiled module
 	# Both always run, so one CI log shows every type error; either one failing fails the verb.
@@ -76,6 +76,14 @@ typecheck: ## mypy --strict on the package, and the _core.pyi stub against the c
 
 bench: ## the full benchmark harness (about 5 minutes)
 	$(PYTHON) benches/bench.py
+
+# The learning study (studies/learning, docs/study.md); needs the learning extra (torch,
+# matplotlib) and ../shared/data. Without torch it says so and exits 0.
+study: ## the learning study's full run (15-30 min on 2 cores): study.json, figures and docs/study.md's results
+	$(PYTHON) -m studies.learning --json study.json --figures docs/_static/study --doc docs/study.md
+
+study-quick: ## the learning study's --quick run (CI; under a minute, same code path)
+	$(PYTHON) -m studies.learning --quick --json "$${TMPDIR:-/tmp}/dirinv-study-quick.json"
 
 fuzz: ## every cargo-fuzz target for FUZZ_SECONDS (default 50) each; installs cargo-fuzz if missing
 	bash rust/fuzz/run.sh
