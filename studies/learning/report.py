@@ -246,9 +246,15 @@ def figures(
     fig.savefig(p, dpi=80)
     plt.close(fig)
     paths.append(p)
-    # synthesis quality over time: one column per experiment, rows: nn distance, speed ratio
+    # synthesis quality over time: one column per group (its clip split when it has one),
+    # rows: nearest-neighbour distance, speed ratio
+    first: Dict[str, Tuple[str, str, str]] = {}
+    for ex in exps:
+        first.setdefault(ex[1], ex)
+    sexps = list(first.values())
+    n = len(sexps)
     fig, axes = plt.subplots(2, n, figsize=(2.9 * n, 4.6), squeeze=False)
-    for j, (_, group, split) in enumerate(exps):
+    for j, (_, group, split) in enumerate(sexps):
         for i, name in enumerate(("synth_nn_dist", "synth_speed_ratio")):
             ax = axes[i][j]
             for sp, ls in ((split, "-"), (split + "+heading", "--")):
