@@ -4,4 +4,5 @@ import sys
 
 from .run import main
 
-sys.exit(main())
+if __name__ == "__main__":  # not in the spawned worker processes, which import this module
+    sys.exit(main())

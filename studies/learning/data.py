@@ -142,7 +142,7 @@ def load_clip(path: Path, set_name: str, fps: float = FPS) -> Clip:
     step = max(1, int(round(1.0 / (m.frame_time * fps))))
     got = 1.0 / (m.frame_time * step)
     if abs(got - fps) > 0.1 * fps:
-        raise ValueError(f"{path.name}: {1 / m.frame_time:.1f} fps cannot be resampled to {fps}")
+        raise ValueError(f"{1 / m.frame_time:.1f} fps cannot be resampled to {fps:.0f} fps")
     m = dataclasses.replace(m[::step], frame_time=m.frame_time * step)
     if path.suffix == ".bvh":
         rest = m.rest_positions()

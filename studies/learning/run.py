@@ -3,10 +3,12 @@
     python -m studies.learning [--quick] [--data [SET=]PATH ...] [--json PATH]
                                [--figures DIR] [--doc docs/study.md] [--workers N]
 
-An *experiment* is one (rig group, split); a *job* one (experiment, feature set, seed). The
-experiments are prepared in the main process (features, normalisation, reference poses,
-thresholds, synthesis seeds); the jobs run in ``--workers`` forked processes (torch with one
-thread each) and return JSON rows, curves and one synthesis for the filmstrips.
+An *experiment* is one (rig group, split, feature set); a *job* one (experiment, seed). The
+main process prepares every experiment (features, normalisation, reference poses,
+thresholds, synthesis seeds) for the report; the jobs run in ``--workers`` *spawned* processes
+(torch with one thread each), which load the clips once and prepare the experiment of each job
+they take, since dirinv's thread pool does not survive a fork. A job returns JSON rows, curves
+and one synthesis for the filmstrips.
 """
 
 from __future__ import annotations
@@ -183,6 +185,58 @@ def prepare(group: D.Group, split: D.Split, kinds: Sequence[str], st: Settings) 
     return keys
 
 
+def select_groups(
+    clips: Sequence[D.Clip], st: Settings, default_data: bool, log: Any = None
+) -> List[D.Group]:
+    """The rig groups the run trains on (budget rules: ``MIN_SECONDS`` for the default data,
+    ``max_groups`` and ``max_clips``), each with its DIM direction."""
+    groups: List[D.Group] = []
+    for g in D.rig_groups(clips):
+        secs = sum(c.frames for c in g.clips) / D.FPS
+        n_set = sum(1 for h in groups if h.set == g.set)
+        floor = MIN_SECONDS.get(g.set, 0.0) if default_data else 0.0
+        if secs < floor or (st.max_groups is not None and n_set >= st.max_groups):
+            if log:
+                log(f"  left out {g.name}: {len(g.clips)} clips, {secs:.0f} s (budget)")
+            continue
+        if st.max_clips is not None:
+            g.clips = g.clips[: st.max_clips]
+        g.direction, g.dim_is_dif = D.group_direction(g)
+        groups.append(g)
+    return groups
+
+
+def kinds_of(g: D.Group) -> List[str]:
+    """The feature sets trained on a group (DIM left out where it equals DIF)."""
+    return [k for k in COMPARE.get(g.set, D.KINDS) if not (k == "dim" and g.dim_is_dif)]
+
+
+#: In a worker process: the groups, from ``_init_worker``.
+_GROUPS: List[D.Group] = []
+
+
+def _init_worker(items: List[str], st_d: Dict[str, Any], default_data: bool) -> None:
+    """Worker start (spawned: dirinv's thread pool does not survive a fork): load the clips
+    and groups once; the experiments are prepared on demand by :func:`ensure`."""
+    import torch  # optional dependency: the study's models need it
+
+    torch.set_num_threads(1)
+    clips, _ = D.load_sets(items)
+    _GROUPS[:] = select_groups(clips, Settings(**st_d), default_data)
+
+
+def ensure(key: str, st: Settings) -> Experiment:
+    """The experiment ``key``, prepared in this process if it is not there yet (a worker keeps
+    one (group, split) at a time)."""
+    if key not in EXPERIMENTS:
+        group, split, kind = key.split("|")
+        EXPERIMENTS.clear()
+        g = next(g for g in _GROUPS if g.name == group)
+        sp = next(s for s in D.splits_of(g) if s.name == split)
+        prepare(g, sp, [kind], st)
+    return EXPERIMENTS[key]
+
+
 # ---------------------------------------------------------------------------- one job
 def pose_error(e: Experiment, pred_z: Array, true_z: Array) -> Array:
     """Per row, the mean joint error (m) of the root-relative joint positions."""
@@ -219,7 +273,7 @@ def run_job(job: Tuple[str, int, Dict[str, Any], Dict[str, Any]]) -> Dict[str, A
     cfg = N.Config(**cfg_d)
     st = Settings(**st_d)
     torch.set_num_threads(1)
-    e = EXPERIMENTS[key]
+    e = ensure(key, st)
     t0 = time.perf_counter()
     net = N.make_net(e.z.shape[1], cfg, seed)
     val = [(o + a, o + b) for s, _, _, o, a, b in e.tests if "+" not in s]
@@ -361,9 +415,24 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     p.add_argument("--seeds", type=int, help="seeds per feature set (default 3, quick 2)")
     p.add_argument("--max-clips", type=int, help="clips per rig group (default all, quick 3)")
     p.add_argument(
-        "--workers", type=int, default=2, help="processes (default 2), one torch thread each"
+        "--workers",
+        type=int,
+        help="spawned worker processes, one torch thread each (default 2; quick 1: a worker's "
+        "start, which loads the clips again, costs more than the quick models)",
+    )
+    p.add_argument(
+        "--features",
+        nargs="+",
+        metavar="SET=K1,K2",
+        help="feature sets to train per set (default: dance=gf,dif,dim rotational=dif,dim,gf)",
     )
     args = p.parse_args(argv)
+    for item in args.features or []:
+        name, _, kinds = item.partition("=")
+        ks = tuple(k for k in kinds.split(",") if k)
+        if not name or not ks or any(k not in D.KINDS for k in ks):
+            p.error(f"--features {item!r}: expected SET=K1,K2 with kinds from {D.KINDS}")
+        COMPARE[name] = ks
     try:
         import torch  # noqa: F401  optional dependency: the study's models need it
     except ImportError:
@@ -385,6 +454,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
             max_groups=1,
             max_reference=2000,
         )
+    if args.workers is None:
+        args.workers = 1 if args.quick else 2
     if args.steps is not None:
         cfg = dataclasses.replace(
             cfg, steps=args.steps, eval_every=max(1, min(cfg.eval_every, args.steps // 3))
@@ -394,30 +465,19 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     if args.max_clips is not None:
         st = dataclasses.replace(st, max_clips=args.max_clips)
     t_start = time.perf_counter()
-    clips, skipped = D.load_sets(args.data or default_data())
+    items = args.data or default_data()
+    clips, skipped = D.load_sets(items)
     for s in skipped:
         print(f"  skipped {s}")
     if not clips:
         print("studies.learning: skipped, no clips found (--data, or ../shared/data)")
         return 0
-    groups = []
-    for g in D.rig_groups(clips):
-        secs = sum(c.frames for c in g.clips) / D.FPS
-        n_set = sum(1 for h in groups if h.set == g.set)
-        floor = MIN_SECONDS.get(g.set, 0.0) if args.data is None else 0.0
-        if secs < floor or (st.max_groups is not None and n_set >= st.max_groups):
-            print(f"  left out {g.name}: {len(g.clips)} clips, {secs:.0f} s (budget)")
-            continue
-        groups.append(g)
+    groups = select_groups(clips, st, args.data is None, log=print)
     jobs = []
     EXPERIMENTS.clear()
     for g in groups:
-        if st.max_clips is not None:
-            g.clips = g.clips[: st.max_clips]
-        g.direction, g.dim_is_dif = D.group_direction(g)
-        kinds = [k for k in COMPARE.get(g.set, D.KINDS) if not (k == "dim" and g.dim_is_dif)]
         for split in D.splits_of(g):
-            for key in prepare(g, split, kinds, st):
+            for key in prepare(g, split, kinds_of(g), st):
                 jobs += [
                     (key, s, dataclasses.asdict(cfg), dataclasses.asdict(st))
                     for s in range(st.seeds)
@@ -435,11 +495,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         flush=True,
     )
     results = []
-    ctx = multiprocessing.get_context("fork")
-    # the heaviest jobs (most rows) first, so that the workers finish together
-    jobs.sort(key=lambda j: -EXPERIMENTS[j[0]].z.shape[0])
+    ctx = multiprocessing.get_context("spawn")
+    # the heaviest jobs (most rows) first, so that the workers finish together; a key's
+    # seeds one after the other, so that a worker prepares each experiment once or twice
+    jobs.sort(key=lambda j: (-EXPERIMENTS[j[0]].z.shape[0], j[0], j[1]))
     if args.workers > 1:
-        with ctx.Pool(args.workers) as pool:
+        init = (list(items), dataclasses.asdict(st), args.data is None)
+        with ctx.Pool(args.workers, initializer=_init_worker, initargs=init) as pool:
             for n, res in enumerate(pool.imap_unordered(run_job, jobs), 1):
                 results.append(res)
                 print(
