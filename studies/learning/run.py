@@ -500,6 +500,15 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     # seeds one after the other, so that a worker prepares each experiment once or twice
     jobs.sort(key=lambda j: (-EXPERIMENTS[j[0]].z.shape[0], j[0], j[1]))
     if args.workers > 1:
+        # one thread per worker for NumPy's BLAS and dirinv's pool too: on a shared machine
+        # their default (all cores, per worker) made a job several times slower
+        for var in (
+            "OPENBLAS_NUM_THREADS",
+            "OMP_NUM_THREADS",
+            "MKL_NUM_THREADS",
+            "RAYON_NUM_THREADS",
+        ):
+            os.environ.setdefault(var, "1")
         init = (list(items), dataclasses.asdict(st), args.data is None)
         with ctx.Pool(args.workers, initializer=_init_worker, initargs=init) as pool:
             for n, res in enumerate(pool.imap_unordered(run_job, jobs), 1):
