@@ -421,6 +421,12 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         "start, which loads the clips again, costs more than the quick models)",
     )
     p.add_argument(
+        "--splits",
+        nargs="+",
+        choices=("clip", "time"),
+        help="splits to run (default both; the time split of a large group costs the most)",
+    )
+    p.add_argument(
         "--features",
         nargs="+",
         metavar="SET=K1,K2",
@@ -477,6 +483,8 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
     EXPERIMENTS.clear()
     for g in groups:
         for split in D.splits_of(g):
+            if args.splits and split.name not in args.splits:
+                continue
             for key in prepare(g, split, kinds_of(g), st):
                 jobs += [
                     (key, s, dataclasses.asdict(cfg), dataclasses.asdict(st))
