@@ -384,3 +384,22 @@ def test_the_study_modules_examples_run():
     for module in (D, M, model):
         res = doctest.testmod(module, optionflags=doctest.NORMALIZE_WHITESPACE)
         assert res.failed == 0 and res.attempted > 0, module.__name__
+
+
+@pytest.mark.shared("deepmimic/humanoid3d_crawl.txt")
+def test_splits_and_features_choose_what_is_trained(tmp_path, capsys):
+    pytest.importorskip("torch")
+    data = [
+        f"rotational={DATA / 'deepmimic' / n}"
+        for n in ("humanoid3d_crawl.txt", "humanoid3d_getup_faceup.txt")
+    ]
+    out = tmp_path / "s.json"
+    args = ["--quick", "--steps", "2", "--seeds", "1", "--data", *data, "--json", str(out)]
+    assert RUN.main([*args, "--splits", "clip", "--features", "rotational=dim"]) == 0
+    rows = json.loads(out.read_text())["rows"]
+    assert {r["split"] for r in rows} == {"clip", "clip+heading"}
+    assert {r["features"] for r in rows} == {"dim", "data"}
+    assert RUN.COMPARE["rotational"] == ("dif", "dim", "gf")  # the run's choice stays its own
+    with pytest.raises(SystemExit):
+        RUN.main(["--features", "rotational=xyz"])
+    assert "expected SET=K1,K2" in capsys.readouterr().err

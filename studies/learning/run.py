@@ -206,9 +206,9 @@ def select_groups(
     return groups
 
 
-def kinds_of(g: D.Group) -> List[str]:
+def kinds_of(g: D.Group, compare: Dict[str, Tuple[str, ...]]) -> List[str]:
     """The feature sets trained on a group (DIM left out where it equals DIF)."""
-    return [k for k in COMPARE.get(g.set, D.KINDS) if not (k == "dim" and g.dim_is_dif)]
+    return [k for k in compare.get(g.set, D.KINDS) if not (k == "dim" and g.dim_is_dif)]
 
 
 #: In a worker process: the groups, from ``_init_worker``.
@@ -433,12 +433,13 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         help="feature sets to train per set (default: dance=gf,dif,dim rotational=dif,dim,gf)",
     )
     args = p.parse_args(argv)
+    compare = dict(COMPARE)
     for item in args.features or []:
         name, _, kinds = item.partition("=")
         ks = tuple(k for k in kinds.split(",") if k)
         if not name or not ks or any(k not in D.KINDS for k in ks):
             p.error(f"--features {item!r}: expected SET=K1,K2 with kinds from {D.KINDS}")
-        COMPARE[name] = ks
+        compare[name] = ks
     try:
         import torch  # noqa: F401  optional dependency: the study's models need it
     except ImportError:
@@ -485,7 +486,7 @@ def main(argv: Optional[Sequence[str]] = None) -> int:
         for split in D.splits_of(g):
             if args.splits and split.name not in args.splits:
                 continue
-            for key in prepare(g, split, kinds_of(g), st):
+            for key in prepare(g, split, kinds_of(g, compare), st):
                 jobs += [
                     (key, s, dataclasses.asdict(cfg), dataclasses.asdict(st))
                     for s in range(st.seeds)
