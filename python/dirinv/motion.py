@@ -28,8 +28,8 @@ _FORMAT = "dirinv.Motion/1"
 
 
 def is_saved_motion(path: PathLike) -> bool:
-    """Whether ``path`` is an ``.npz`` that :meth:`Motion.save` wrote (any version of its
-    format; :meth:`Motion.load` says if it cannot read this one). The one test of it: the
+    """Whether ``path`` is an ``.npz`` that :meth:`~dirinv.Motion.save` wrote (any version of its
+    format; :meth:`~dirinv.Motion.load` says if it cannot read this one). The one test of it: the
     motion-file dispatch and the CLI's folder scan both ask here.
 
     >>> import tempfile, dirinv
