@@ -100,8 +100,13 @@ def parse_data_arg(item: str) -> Tuple[str, Path]:
     --------
     >>> parse_data_arg("rotational=../x/crawl.txt")
     ('rotational', PosixPath('../x/crawl.txt'))
-    >>> parse_data_arg("../shared/data/corpus/dance")
-    ('dance', PosixPath('../shared/data/corpus/dance'))
+    >>> import pathlib, tempfile
+    >>> folder = pathlib.Path(tempfile.mkdtemp()) / "dance"
+    >>> folder.mkdir()
+    >>> parse_data_arg(str(folder))[0]  # a folder: its own name
+    'dance'
+    >>> parse_data_arg(str(folder / "salsa_01.bvh"))[0]  # a file: its folder's name
+    'dance'
     """
     if "=" in item:
         name, _, path = item.partition("=")
