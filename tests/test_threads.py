@@ -326,3 +326,47 @@ def test_many_threads_on_every_function_while_the_pool_size_changes(restore_thre
     assert not any(t.is_alive() for t in threads), "a caller is stuck (deadlock?)"
     assert not errors, errors
     assert not mismatches, mismatches
+
+
+def _run_in_fork(child, timeout: float = 60.0) -> int:
+    """Forks; the child runs ``child()`` and exits with its return code (1 on an exception).
+    Returns the child's exit code, or fails when it has not finished within ``timeout``."""
+    import os
+
+    pid = os.fork()
+    if pid == 0:  # pragma: no cover - runs in the child
+        code = 1
+        try:
+            code = child()
+        finally:
+            os._exit(code)
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            return os.waitstatus_to_exitcode(status)
+        time.sleep(0.02)
+    os.kill(pid, 9)
+    os.waitpid(pid, 0)
+    pytest.fail(f"a forked child's dirinv call did not finish within {timeout:.0f} s (hung)")
+
+
+@pytest.mark.skipif(not hasattr(__import__("os"), "fork"), reason="no os.fork on this platform")
+@pytest.mark.parametrize("threads", [0, 2])
+def test_a_forked_child_gets_a_pool_of_its_own(threads, restore_threads):
+    # The parent's pool threads are not copied by fork: before dirinv registered an
+    # at-fork handler, the child's first parallel call waited forever for them (found by
+    # the learning study's forked workers; torch DataLoader workers fork too).
+    dirinv.set_num_threads(threads)
+    q, v = _inputs(400_000, 8, np.float64)
+    parent = dirinv.to_invariant(q[:, None], v, "z")  # parallel: the pool is running
+
+    def child() -> int:
+        got = dirinv.to_invariant(q[:, None], v, "z")
+        dirinv.set_num_threads(0)  # "the default" must not mean the dead global pool
+        again = dirinv.canonicalize_with_vectors(q, v, "z")[1]
+        ok = np.array_equal(got, parent) and np.array_equal(again, parent)
+        n = dirinv.get_num_threads()
+        return 0 if ok and n >= 1 else 3
+
+    assert _run_in_fork(child) == 0

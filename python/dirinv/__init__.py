@@ -11,9 +11,15 @@ Conventions (keyword arguments of every function): ``up="y"`` or ``"z"``;
 """
 
 import importlib
+import os
 from typing import Any
 
 from . import _core
+
+# A forked child (multiprocessing's "fork", torch DataLoader workers, os.fork) has none of
+# the parent's pool threads: without this, its first parallel call would wait forever.
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_core._after_fork_in_child)
 from ._core import get_num_threads, set_num_threads
 from ._feature_set import Features
 from ._features import features

@@ -36,6 +36,7 @@ __all__ = [
     "OverlapError",
     "set_num_threads",
     "get_num_threads",
+    "_after_fork_in_child",
     "_set_kernel",
     "_kernel",
     "_kernels",
@@ -88,6 +89,11 @@ def set_num_threads(n: int) -> None:
 
 def get_num_threads() -> int:
     """The number of worker threads dirinv uses now."""
+
+def _after_fork_in_child() -> None:
+    """Marks this process as a forked child: its next call builds a thread pool of its own
+    (the parent's threads are not copied by ``fork``). ``dirinv`` registers it with
+    ``os.register_at_fork``."""
 
 def _set_kernel(name: str) -> str:
     """Chooses the fused yaw kernel's path (``"auto"``, ``"avx2"``, ``"portable"`` or

@@ -6,6 +6,7 @@
 //! the GIL around every batch call (`py.detach`), runs the core inside dirinv's rayon pool
 //! and maps the core's one error enum to Python exceptions in one place (`CoreError`).
 
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::{Arc, Mutex};
 
 use pyo3::create_exception;
@@ -69,14 +70,43 @@ impl From<CoreError> for PyErr {
 
 /// dirinv's own rayon pool; `None` means rayon's global pool (sized by `RAYON_NUM_THREADS`).
 static POOL: Mutex<Option<Arc<rayon::ThreadPool>>> = Mutex::new(None);
+/// The thread count `set_num_threads` asked for (0: the default), for a pool rebuilt after
+/// a fork.
+static THREADS: AtomicUsize = AtomicUsize::new(0);
+/// Set in a forked child (`_after_fork_in_child`, which the Python package registers with
+/// `os.register_at_fork`): the parent's pool threads do not exist there, so a job sent to
+/// them would wait forever. The child's next call builds a pool of its own.
+static FORKED: AtomicBool = AtomicBool::new(false);
+/// Whether this process is a forked child: rayon's global pool is dead in it for good, so
+/// "the default" becomes a pool of dirinv's own with the default size.
+static IN_CHILD: AtomicBool = AtomicBool::new(false);
 
 /// Runs `f` inside dirinv's pool.
 pub(crate) fn in_pool<R: Send>(f: impl FnOnce() -> R + Send) -> R {
-    let pool = POOL.lock().unwrap_or_else(|p| p.into_inner()).clone();
+    let pool = {
+        let mut guard = POOL.lock().unwrap_or_else(|p| p.into_inner());
+        if FORKED.swap(false, Ordering::AcqRel) {
+            // The parent's size, else one thread: never the global pool, dead in a child.
+            *guard = build_pool(THREADS.load(Ordering::Acquire))
+                .or_else(|_| build_pool(1))
+                .ok()
+                .map(Arc::new);
+        }
+        guard.clone()
+    };
     match pool {
         Some(p) => p.install(f),
         None => f(),
     }
+}
+
+/// A pool of `n` threads named `dirinv-i`; `n == 0` takes rayon's default size (all cores,
+/// or `RAYON_NUM_THREADS`).
+fn build_pool(n: usize) -> Result<rayon::ThreadPool, rayon::ThreadPoolBuildError> {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .thread_name(|i| format!("dirinv-{i}"))
+        .build()
 }
 
 /// Sets the number of worker threads dirinv uses; 0 restores the default (all cores,
@@ -89,18 +119,26 @@ fn set_num_threads(n: usize) -> PyResult<()> {
             "`n` must be between 0 and {MAX_THREADS} threads, got {n}"
         )));
     }
-    let new = if n == 0 {
+    let new = if n == 0 && !IN_CHILD.load(Ordering::Acquire) {
         None
     } else {
-        let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .thread_name(|i| format!("dirinv-{i}"))
-            .build()
+        let pool = build_pool(n)
             .map_err(|e| PyValueError::new_err(format!("cannot start {n} threads: {e}")))?;
         Some(Arc::new(pool))
     };
     *POOL.lock().unwrap_or_else(|p| p.into_inner()) = new;
+    THREADS.store(n, Ordering::Release);
+    FORKED.store(false, Ordering::Release);
     Ok(())
+}
+
+/// Marks this process as a forked child, so that its next call builds a pool of its own
+/// (the parent's threads were not copied by `fork`). Registered by `dirinv/__init__.py`
+/// with `os.register_at_fork(after_in_child=...)`; cheap, and safe to call at any time.
+#[pyfunction]
+fn _after_fork_in_child() {
+    IN_CHILD.store(true, Ordering::Release);
+    FORKED.store(true, Ordering::Release);
 }
 
 /// The number of worker threads dirinv uses now.
@@ -148,6 +186,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("OverlapError", m.py().get_type::<OverlapError>())?;
     m.add_function(wrap_pyfunction!(set_num_threads, m)?)?;
     m.add_function(wrap_pyfunction!(get_num_threads, m)?)?;
+    m.add_function(wrap_pyfunction!(_after_fork_in_child, m)?)?;
     kernel::register(m)?;
     yaw::register(m)?;
     bvh::register(m)?;
